@@ -1,7 +1,7 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-driver/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-driver -->
-<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{64e4c0b7-66a0-68e9-4e7b-097c16a56daa}" description="Human-like longitudinal driver for vehicle simulators: presses the accelerator and brake pedals to follow a desired speed as a human would (one pedal at a time, foot-transfer time, finite pedal rates, reaction time, gear-shift handling), with the thesis&apos;s PID driver, the PI + feed-forward baseline and an MPC driver on the identified vehicle model" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="Driver" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="false" canSerializeFMUstate="false" providesDirectionalDerivative="false"/>
+<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{9102a25f-590a-218a-1e1d-843c0bcba3c5}" description="Human-like longitudinal driver for vehicle simulators: presses the accelerator and brake pedals to follow a desired speed as a human would (one pedal at a time, foot-transfer time, finite pedal rates, reaction time, gear-shift handling), with the thesis&apos;s PID driver, the PI + feed-forward baseline and an MPC driver on the identified vehicle model" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <CoSimulation modelIdentifier="Driver" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%"><BaseUnit factor="0.01"/></Unit>
     <Unit name="%/s"><BaseUnit s="-1" factor="0.01"/></Unit>
@@ -264,11 +264,11 @@
       <String start=""/>
     </ScalarVariable>
     <!-- 56 -->
-    <ScalarVariable name="mpc_horizon" valueReference="138" description="MPC: prediction horizon [s], 0.5-10, within the preview&apos;s reach (reaction time + horizon &lt;= 10 x preview_step); default 4 (tuned)." causality="parameter" variability="fixed">
+    <ScalarVariable name="mpc_horizon" valueReference="138" description="MPC: prediction horizon [s], 0.5-10, within the preview&apos;s reach (reaction time + horizon + mpc_lead &lt;= 10 x preview_step); default 4 (tuned: sees a step or a stop coming early enough)." causality="parameter" variability="fixed">
       <Real unit="s" start="4.0"/>
     </ScalarVariable>
     <!-- 57 -->
-    <ScalarVariable name="mpc_control_moves" valueReference="139" description="MPC: pedal moves over the horizon (move blocking, blocks growing linearly in length) [-], 1-30 and at most horizon / sample_time; default 8 (tuned)." causality="parameter" variability="fixed">
+    <ScalarVariable name="mpc_control_moves" valueReference="139" description="MPC: pedal moves over the horizon (move blocking, blocks growing linearly in length) [-], 1-30 and at most horizon / sample_time; default 8 (tuned: fewer miss the IWR band, more add pedal reversals)." causality="parameter" variability="fixed">
       <Integer start="8"/>
     </ScalarVariable>
     <!-- 58 -->
@@ -312,16 +312,16 @@
       <Real unit="1" start="0.05"/>
     </ScalarVariable>
     <!-- 68 -->
-    <ScalarVariable name="mpc_error_decay" valueReference="152" description="MPC: the speed error&apos;s weight falls along the horizon as exp(-t / this) [s], 0.1-100; default 1 (tuned: near errors count for tracking, far ones for seeing steps and stops coming; 100 is flat)." causality="parameter" variability="fixed">
-      <Real unit="s" start="1.0"/>
+    <ScalarVariable name="mpc_max_iterations" valueReference="150" description="MPC: Clarabel&apos;s iteration limit per quadratic program [-], 1-1000; default 50 (they take about 6). A sample whose program is not solved uses the PID law (warned once per run)." causality="parameter" variability="fixed">
+      <Integer start="50"/>
     </ScalarVariable>
     <!-- 69 -->
-    <ScalarVariable name="mpc_lead" valueReference="151" description="MPC: how far ahead of each predicted instant it reads the desired speed it aims at [s], 0-1; default 0.2 (tuned: makes up for the truck&apos;s lag where its power runs out; the reaction time is compensated by the prediction itself)." causality="parameter" variability="fixed">
-      <Real unit="s" start="0.2"/>
+    <ScalarVariable name="mpc_lead" valueReference="151" description="MPC: how far ahead of each predicted instant it reads the desired speed it aims at [s], 0-1; default 0.1 (tuned: a little lead for where the truck runs out of power; the reaction time is made up for by the prediction itself)." causality="parameter" variability="fixed">
+      <Real unit="s" start="0.1"/>
     </ScalarVariable>
     <!-- 70 -->
-    <ScalarVariable name="mpc_max_iterations" valueReference="150" description="MPC: Clarabel&apos;s iteration limit per quadratic program [-], 1-1000; default 50 (they take about 10). A sample whose program is not solved uses the PID law (warned once per run)." causality="parameter" variability="fixed">
-      <Integer start="50"/>
+    <ScalarVariable name="mpc_error_decay" valueReference="152" description="MPC: the speed error&apos;s weight falls along the horizon as exp(-t / this) [s], 0.1-100; default 1 (tuned: near errors count for tracking, far ones for seeing steps and stops coming; 100 is flat)." causality="parameter" variability="fixed">
+      <Real unit="s" start="1.0"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use driver_model::{
-    ActivePedal, ControllerKind, Driver, DriverInputs, DriverOutputs, DriverSettings,
+    ActivePedal, ControllerKind, Driver, DriverInputs, DriverOutputs, DriverSettings, DriverState,
     IdentifiedModel, SettingsError, PREVIEW_POINTS,
 };
 use fmi_slave::{
@@ -29,8 +29,25 @@ pub struct DriverFmu {
     resource_dir: Option<PathBuf>,
     inputs: DriverInputs,
     driver: Driver,
+    /// The MPC's prediction model the driver was built with (kept for the FMU state: the file may change).
+    prediction_model: Option<IdentifiedModel>,
     outputs: DriverOutputs,
     /// Whether this episode's MPC fallback has been warned about.
+    fallback_warned: bool,
+}
+
+/// The FMU state's model part: the parameters as set, and the driver with what it was built from.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct DriverFmuState {
+    settings: DriverSettings,
+    model_file: String,
+    inputs: DriverInputs,
+    /// The settings the driver was built with: `settings` once initialized, the defaults before.
+    built_with: DriverSettings,
+    /// The prediction model as its JSON file (the MPC's), so a restored MPC predicts with the same numbers.
+    prediction_model_json: Option<String>,
+    /// The driver's state, its last outputs included (the FMU's outputs are those).
+    driver: DriverState,
     fallback_warned: bool,
 }
 
@@ -291,10 +308,10 @@ static VARIABLES: &[Variable<DriverFmu>] = &[
         "MPC: the prediction model, a model file (JSON) of the simplified vehicle: empty = resources/simplified_model.json shipped in the FMU (the Vehicle FMU's, identified from the 9 L, 40 t truck); a path is read relative to the working directory. Read at fmi2ExitInitializationMode when controller = mpc"),
     variable!("mpc_horizon", 138, Parameter, Fixed,
         parameter(|m| m.settings.mpc_horizon_s, |m, v| m.settings.mpc_horizon_s = v, DriverSettings::DEFAULT.mpc_horizon_s, "s"),
-        "MPC: prediction horizon [s], 0.5-10, within the preview's reach (reaction time + horizon <= 10 x preview_step); default 4 (tuned)."),
+        "MPC: prediction horizon [s], 0.5-10, within the preview's reach (reaction time + horizon + mpc_lead <= 10 x preview_step); default 4 (tuned: sees a step or a stop coming early enough)."),
     variable!("mpc_control_moves", 139, Parameter, Fixed,
         Accessor::Integer { get: |m| m.settings.mpc_control_moves, set: Some(|m, v| m.settings.mpc_control_moves = v), start: Some(DriverSettings::DEFAULT.mpc_control_moves), min: None, max: None },
-        "MPC: pedal moves over the horizon (move blocking, blocks growing linearly in length) [-], 1-30 and at most horizon / sample_time; default 8 (tuned)."),
+        "MPC: pedal moves over the horizon (move blocking, blocks growing linearly in length) [-], 1-30 and at most horizon / sample_time; default 8 (tuned: fewer miss the IWR band, more add pedal reversals)."),
     variable!("mpc_shift_forecast", 140, Parameter, Fixed,
         Accessor::Boolean { get: |m| m.settings.mpc_shift_forecast, set: Some(|m, v| m.settings.mpc_shift_forecast = v), start: Some(DriverSettings::DEFAULT.mpc_shift_forecast) },
         "MPC: forecast the gear shifts over the horizon with the model file's gear selector (thesis Alg. 1) on the desired speed, so that the plan sees traction interruptions and higher gears coming; false holds the gear perceived now. Default true (tuned)."),
@@ -325,15 +342,15 @@ static VARIABLES: &[Variable<DriverFmu>] = &[
     variable!("mpc_gain_noise", 149, Parameter, Fixed,
         parameter(|m| m.settings.mpc_gain_noise, |m, v| m.settings.mpc_gain_noise = v, DriverSettings::DEFAULT.mpc_gain_noise, "1"),
         "MPC observer: how fast the gas's gain may drift from the model's, relative [per square-root second], 0-10; default 0.05 (tuned: learns the 16 L engine or an empty trailer over the first accelerations)."),
+    variable!("mpc_max_iterations", 150, Parameter, Fixed,
+        Accessor::Integer { get: |m| m.settings.mpc_max_iterations, set: Some(|m, v| m.settings.mpc_max_iterations = v), start: Some(DriverSettings::DEFAULT.mpc_max_iterations), min: None, max: None },
+        "MPC: Clarabel's iteration limit per quadratic program [-], 1-1000; default 50 (they take about 6). A sample whose program is not solved uses the PID law (warned once per run)."),
+    variable!("mpc_lead", 151, Parameter, Fixed,
+        parameter(|m| m.settings.mpc_lead_s, |m, v| m.settings.mpc_lead_s = v, DriverSettings::DEFAULT.mpc_lead_s, "s"),
+        "MPC: how far ahead of each predicted instant it reads the desired speed it aims at [s], 0-1; default 0.1 (tuned: a little lead for where the truck runs out of power; the reaction time is made up for by the prediction itself)."),
     variable!("mpc_error_decay", 152, Parameter, Fixed,
         parameter(|m| m.settings.mpc_error_decay_s, |m, v| m.settings.mpc_error_decay_s = v, DriverSettings::DEFAULT.mpc_error_decay_s, "s"),
         "MPC: the speed error's weight falls along the horizon as exp(-t / this) [s], 0.1-100; default 1 (tuned: near errors count for tracking, far ones for seeing steps and stops coming; 100 is flat)."),
-    variable!("mpc_lead", 151, Parameter, Fixed,
-        parameter(|m| m.settings.mpc_lead_s, |m, v| m.settings.mpc_lead_s = v, DriverSettings::DEFAULT.mpc_lead_s, "s"),
-        "MPC: how far ahead of each predicted instant it reads the desired speed it aims at [s], 0-1; default 0.2 (tuned: makes up for the truck's lag where its power runs out; the reaction time is compensated by the prediction itself)."),
-    variable!("mpc_max_iterations", 150, Parameter, Fixed,
-        Accessor::Integer { get: |m| m.settings.mpc_max_iterations, set: Some(|m, v| m.settings.mpc_max_iterations = v), start: Some(DriverSettings::DEFAULT.mpc_max_iterations), min: None, max: None },
-        "MPC: Clarabel's iteration limit per quadratic program [-], 1-1000; default 50 (they take about 10). A sample whose program is not solved uses the PID law (warned once per run)."),
 ];
 
 /// `DriverSettings` field name -> FMU parameter name, so that a refused setting names the variable the
@@ -412,6 +429,17 @@ impl DriverFmu {
     }
 }
 
+/// The driver for `settings`, with `model` as the MPC's prediction model when given.
+fn build_driver(
+    settings: DriverSettings,
+    model: Option<&IdentifiedModel>,
+) -> Result<Driver, SettingsError> {
+    match model {
+        Some(model) => Driver::with_prediction_model(settings, model),
+        None => Driver::new(settings),
+    }
+}
+
 /// Reads the MPC's prediction model; the error names `model_file`, the path and the problem.
 fn load_model(path: &Path) -> Result<IdentifiedModel, String> {
     IdentifiedModel::load(path).map_err(|e| {
@@ -476,6 +504,7 @@ impl SlaveModel for DriverFmu {
                 engine_speed_rpm: 0.0,
             },
             driver,
+            prediction_model: None,
             outputs,
         })
     }
@@ -483,13 +512,14 @@ impl SlaveModel for DriverFmu {
     fn exit_initialization(&mut self, _log: &Log<'_>) -> Result<(), String> {
         // Check the settings first, so that a bad value is named before the model file is even looked at.
         self.settings.validate().map_err(|e| describe(&e))?;
-        self.driver = if self.settings.controller == ControllerKind::Mpc {
-            let model = load_model(&self.model_path()?)?;
-            Driver::with_prediction_model(self.settings.clone(), &model)
+        let prediction_model = if self.settings.controller == ControllerKind::Mpc {
+            Some(load_model(&self.model_path()?)?)
         } else {
-            Driver::new(self.settings.clone())
-        }
-        .map_err(|e| describe(&e))?;
+            None
+        };
+        self.driver = build_driver(self.settings.clone(), prediction_model.as_ref())
+            .map_err(|e| describe(&e))?;
+        self.prediction_model = prediction_model;
         self.outputs = self.driver.outputs();
         self.fallback_warned = false;
         Ok(())
@@ -497,6 +527,57 @@ impl SlaveModel for DriverFmu {
 
     fn step_size_s(&self) -> f64 {
         self.settings.sample_time_s
+    }
+
+    const SUPPORTS_FMU_STATE: bool = true;
+
+    fn save_state(&self, out: &mut Vec<u8>) -> Result<(), String> {
+        let prediction_model_json = match &self.prediction_model {
+            Some(model) => Some(
+                model
+                    .to_json()
+                    .map_err(|e| format!("cannot encode the prediction model: {e}"))?,
+            ),
+            None => None,
+        };
+        let state = DriverFmuState {
+            settings: self.settings.clone(),
+            model_file: self.model_file.clone(),
+            inputs: self.inputs,
+            built_with: self.driver.settings().clone(),
+            prediction_model_json,
+            driver: self.driver.snapshot(),
+            fallback_warned: self.fallback_warned,
+        };
+        let bytes = postcard::to_allocvec(&state)
+            .map_err(|e| format!("cannot encode the driver state: {e}"))?;
+        out.extend_from_slice(&bytes);
+        Ok(())
+    }
+
+    fn load_state(&mut self, bytes: &[u8]) -> Result<(), String> {
+        let state: DriverFmuState = postcard::from_bytes(bytes)
+            .map_err(|e| format!("the driver state does not decode: {e}"))?;
+        // The driver is rebuilt (Clarabel's solvers with it) from what it was built with, then takes the
+        // state; everything is assigned only once all of it has been accepted.
+        let prediction_model = match &state.prediction_model_json {
+            Some(json) => Some(
+                IdentifiedModel::from_json(json)
+                    .map_err(|e| format!("the state's prediction model: {e}"))?,
+            ),
+            None => None,
+        };
+        let mut driver = build_driver(state.built_with.clone(), prediction_model.as_ref())
+            .map_err(|e| format!("the state's driver: {}", describe(&e)))?;
+        driver.restore(&state.driver)?;
+        self.settings = state.settings;
+        self.model_file = state.model_file;
+        self.inputs = state.inputs;
+        self.outputs = driver.outputs();
+        self.driver = driver;
+        self.prediction_model = prediction_model;
+        self.fallback_warned = state.fallback_warned;
+        Ok(())
     }
 
     fn step(&mut self, log: &Log<'_>) -> Result<(), StepError> {
@@ -576,6 +657,53 @@ mod tests {
                 describe(&error)
             );
         }
+    }
+
+    fn instance(resource_dir: Option<PathBuf>) -> DriverFmu {
+        DriverFmu::instantiate(&InstanceContext {
+            instance_name: "t".into(),
+            resource_dir,
+        })
+        .expect("defaults")
+    }
+
+    /// Where the packager takes the shipped model file from (the Vehicle FMU's resources).
+    fn vehicle_resources() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../fmu-vehicle/resources")
+    }
+
+    #[test]
+    fn the_mpc_finds_the_shipped_model_in_the_resources_folder() {
+        let model = instance(Some(vehicle_resources()));
+        let path = model.model_path().expect("a path");
+        assert!(path.ends_with(SHIPPED_MODEL_FILE));
+        let loaded = load_model(&path).expect("the shipped model loads");
+        let settings = DriverSettings {
+            controller: ControllerKind::Mpc,
+            ..DriverSettings::DEFAULT
+        };
+        Driver::with_prediction_model(settings, &loaded).expect("an MPC driver");
+    }
+
+    #[test]
+    fn model_file_overrides_the_shipped_model() {
+        let mut model = instance(Some(vehicle_resources()));
+        model.model_file = "/somewhere/else.json".into();
+        assert_eq!(
+            model.model_path().unwrap(),
+            PathBuf::from("/somewhere/else.json")
+        );
+        let error = load_model(&model.model_path().unwrap()).unwrap_err();
+        assert!(
+            error.contains("model_file") && error.contains("/somewhere/else.json"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn without_a_resources_folder_the_mpc_asks_for_model_file() {
+        let error = instance(None).model_path().unwrap_err();
+        assert!(error.contains("model_file"), "{error}");
     }
 
     #[test]

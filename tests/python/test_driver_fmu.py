@@ -1,5 +1,6 @@
 """Driver.fmu under fmpy: validation, and coupled with Vehicle.fmu in a plain Python loop (cosim_loop.py) on the
-thesis's step test, the ARB transient and the neutral-stuck fault, for both controllers."""
+thesis's step test, the ARB transient and the neutral-stuck fault, for each controller (PID, PI + feed-forward,
+MPC)."""
 
 import json
 import os
@@ -16,7 +17,7 @@ from conftest import fmu_path
 from cosim_loop import THESIS_STEPS, cosimulate, read_cycle, thesis_step_test
 from drive_figures import foot_transfer_gaps_s, largest_pedal_rates, step_figures, summary
 
-CONTROLLERS = ["pid", "pi_ff"]
+CONTROLLERS = ["pid", "pi_ff", "mpc"]
 FOOT_TRANSFER_S = 0.4
 PRESS_RATE, RELEASE_RATE = 100.0, 200.0
 REACTION_S, STUCK_S = 0.16, 2.0

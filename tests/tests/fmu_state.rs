@@ -1,6 +1,7 @@
 //! FMU state through the C API of the packaged FMUs: run to t1, save, run to t2, restore, run to t2 again:
 //! identical outputs, bit for bit; the same through a serialized copy in a fresh instance; a corrupted or
-//! foreign byte string is refused with fmi2Error, never read.
+//! foreign byte string is refused with fmi2Error, never read. Both FMUs, each driver controller, and the two
+//! in a closed loop saved and restored together.
 
 use std::ptr;
 
@@ -16,8 +17,23 @@ fn load(name: &str) -> Fmu {
 }
 
 fn initialized(fmu: &Fmu, name: &str, parameters: &[(&str, f64)]) -> Instance {
+    initialized_with(fmu, name, &[], parameters)
+}
+
+/// An initialized instance with these enumeration/integer and Real parameters.
+fn initialized_with(
+    fmu: &Fmu,
+    name: &str,
+    integers: &[(&str, i32)],
+    parameters: &[(&str, f64)],
+) -> Instance {
     let mut instance = fmu.instantiate(name, false, false).expect("instantiate");
     instance.setup_experiment(None, 0.0, None).expect("setup");
+    for (parameter, value) in integers {
+        instance
+            .set_integer_by_name(parameter, *value)
+            .expect("parameter");
+    }
     for (parameter, value) in parameters {
         instance
             .set_real_by_name(parameter, *value)
@@ -134,9 +150,9 @@ fn deserialize(instance: &Instance, bytes: &[u8]) -> (sys::fmi2Status, sys::fmi2
     (status, state)
 }
 
-fn round_trips(name: &str, parameters: &[(&str, f64)]) {
+fn round_trips(name: &str, integers: &[(&str, i32)], parameters: &[(&str, f64)]) {
     let fmu = load(name);
-    let mut instance = initialized(&fmu, "state", parameters);
+    let mut instance = initialized_with(&fmu, "state", integers, parameters);
     let (t1, _) = drive(&fmu, &mut instance, 0.0, 1500);
     let saved = get_state(&instance);
     let bytes = serialize(&instance, saved);
@@ -150,7 +166,7 @@ fn round_trips(name: &str, parameters: &[(&str, f64)]) {
     assert_eq!(t2.to_bits(), t2_again.to_bits());
     assert_eq!(first, again, "{name}: the run after the restore differs");
 
-    // Through the bytes, in a fresh instance.
+    // Through the bytes, in a fresh instance (whose parameters are its defaults: the state carries them).
     let fresh = fmu.instantiate("fresh", false, false).expect("instantiate");
     let (status, state) = deserialize(&fresh, &bytes);
     assert_eq!(
@@ -201,7 +217,127 @@ fn round_trips(name: &str, parameters: &[(&str, f64)]) {
 
 #[test]
 fn the_vehicle_restores_its_state_bit_for_bit_directly_and_through_bytes() {
-    round_trips("Vehicle", &[]);
+    round_trips("Vehicle", &[], &[]);
+}
+
+#[test]
+fn the_driver_restores_its_state_bit_for_bit_with_every_controller() {
+    // Enumeration values of `controller`: 1 pid, 2 pi_ff (its default: the internal driver), 3 mpc.
+    for controller in [1, 2, 3] {
+        round_trips("Driver", &[("controller", controller)], &[]);
+    }
+}
+
+/// The driver and the vehicle in a closed loop (driver 20 ms, vehicle 10 ms, communication 10 ms) on a
+/// staircase of desired speeds, from `from_s` for `steps` steps; the pedals and the speed at every step.
+fn closed_loop(
+    driver: &mut Instance,
+    vehicle: &mut Instance,
+    from_s: f64,
+    steps: usize,
+) -> Vec<u64> {
+    let mut trace = Vec::with_capacity(3 * steps);
+    let mut t = from_s;
+    let desired = |t: f64| [8.0, 16.0, 22.0, 10.0, 0.0][((t / 30.0) as usize) % 5];
+    for _ in 0..steps {
+        let speed = vehicle.get_real_by_name("speed").expect("speed");
+        let gear = vehicle.get_integer_by_name("gear").expect("gear");
+        let engine = vehicle
+            .get_real_by_name("engine_speed")
+            .expect("engine speed");
+        driver.set_real_by_name("speed", speed).expect("speed in");
+        driver.set_integer_by_name("gear", gear).expect("gear in");
+        driver
+            .set_real_by_name("engine_speed", engine)
+            .expect("engine speed in");
+        driver
+            .set_real_by_name("desired_speed", desired(t))
+            .expect("desired");
+        for k in 1..=10 {
+            let ahead = desired(t + 0.5 * f64::from(k));
+            driver
+                .set_real_by_name(&format!("desired_speed_ahead_{k}"), ahead)
+                .expect("preview");
+        }
+        driver.do_step(t, 0.01, true).expect("driver step");
+        let gas = driver.get_real_by_name("accelerator_pedal").expect("gas");
+        let brake = driver.get_real_by_name("brake_pedal").expect("brake");
+        vehicle
+            .set_real_by_name("accelerator_pedal", gas)
+            .expect("gas in");
+        vehicle
+            .set_real_by_name("brake_pedal", brake)
+            .expect("brake in");
+        vehicle.do_step(t, 0.01, true).expect("vehicle step");
+        trace.extend([gas.to_bits(), brake.to_bits(), speed.to_bits()]);
+        t = from_s + (trace.len() / 3) as f64 * 0.01;
+    }
+    trace
+}
+
+#[test]
+fn driver_and_vehicle_restore_together_bit_for_bit() {
+    let driver_fmu = load("Driver");
+    let vehicle_fmu = load("Vehicle");
+    for controller in [1, 3] {
+        let mut driver =
+            initialized_with(&driver_fmu, "driver", &[("controller", controller)], &[]);
+        let mut vehicle = initialized(&vehicle_fmu, "vehicle", &[]);
+        // 50 s: pulled away, shifted, on the second level.
+        closed_loop(&mut driver, &mut vehicle, 0.0, 5000);
+        let (driver_state, vehicle_state) = (get_state(&driver), get_state(&vehicle));
+        let (driver_bytes, vehicle_bytes) = (
+            serialize(&driver, driver_state),
+            serialize(&vehicle, vehicle_state),
+        );
+        // On to 130 s: up to 22 m/s, down to 10 m/s with the brake.
+        let first = closed_loop(&mut driver, &mut vehicle, 50.0, 8000);
+        assert!(
+            first.chunks(3).any(|s| f64::from_bits(s[1]) > 0.0),
+            "controller {controller}: the stretch brakes"
+        );
+        assert_eq!(set_state(&driver, driver_state), sys::fmi2Status_fmi2OK);
+        assert_eq!(set_state(&vehicle, vehicle_state), sys::fmi2Status_fmi2OK);
+        let again = closed_loop(&mut driver, &mut vehicle, 50.0, 8000);
+        assert!(
+            first == again,
+            "controller {controller}: the loop after the restore differs"
+        );
+
+        // Serialized copies in fresh instances of both.
+        let mut fresh_driver = driver_fmu
+            .instantiate("fresh driver", false, false)
+            .expect("instantiate");
+        let mut fresh_vehicle = vehicle_fmu
+            .instantiate("fresh vehicle", false, false)
+            .expect("instantiate");
+        let (status, state) = deserialize(&fresh_driver, &driver_bytes);
+        assert_eq!(
+            status,
+            sys::fmi2Status_fmi2OK,
+            "{:?}",
+            fresh_driver.take_log_records()
+        );
+        assert_eq!(set_state(&fresh_driver, state), sys::fmi2Status_fmi2OK);
+        let (status, state) = deserialize(&fresh_vehicle, &vehicle_bytes);
+        assert_eq!(status, sys::fmi2Status_fmi2OK);
+        assert_eq!(set_state(&fresh_vehicle, state), sys::fmi2Status_fmi2OK);
+        let copy = closed_loop(&mut fresh_driver, &mut fresh_vehicle, 50.0, 8000);
+        assert!(
+            first == copy,
+            "controller {controller}: the serialized copies differ"
+        );
+
+        // The one FMU's state is no state of the other.
+        assert_eq!(
+            deserialize(&fresh_vehicle, &driver_bytes).0,
+            sys::fmi2Status_fmi2Error
+        );
+        assert_eq!(
+            deserialize(&fresh_driver, &vehicle_bytes).0,
+            sys::fmi2Status_fmi2Error
+        );
+    }
 }
 
 #[test]

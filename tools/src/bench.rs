@@ -224,12 +224,17 @@ pub struct MpcBenchReport {
     /// Driver samples timed (in process).
     pub samples: usize,
     /// Per driver sample, everything the MPC does (observer, prediction, programs, Clarabel): median, 99th
-    /// percentile, worst, mean [µs].
-    pub sample_us: [f64; 4],
+    /// and 99.9th percentile, worst, mean [µs].
+    pub sample_us: [f64; 5],
     /// Programs solved per sample and Clarabel iterations per program, on average.
     pub programs_per_sample: f64,
     /// Iterations per program.
     pub iterations_per_program: f64,
+    /// The slowest sample: when \[s\], programs solved and Clarabel iterations in it.
+    pub slowest_sample: (f64, u64, u64),
+    /// The control: as many timings of a fixed computation as long as the median sample, median / 99.9th
+    /// percentile / worst \[µs\]. Its tail is the machine's (preemption, other tenants), not the MPC's.
+    pub control_us: [f64; 3],
     /// RMS speed error of the in-process run (raw 50 Hz trace) \[km/h\], a check that it drove.
     pub rmse_kmh: f64,
     /// The whole run through the FMUs and the Rust master, best of the repeats: wall time \[s\] and
@@ -239,7 +244,7 @@ pub struct MpcBenchReport {
 
 impl std::fmt::Display for MpcBenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let [median, p99, worst, mean] = self.sample_us;
+        let [median, p99, p999, worst, mean] = self.sample_us;
         writeln!(
             f,
             "MPC on {}: {} driver samples in process (driver-model with the reference truck of vehicle-model)",
@@ -248,12 +253,23 @@ impl std::fmt::Display for MpcBenchReport {
         writeln!(
             f,
             "  per sample (observer, prediction, programs, Clarabel): median {median:.0} us, 99th percentile {p99:.0} us, \
-             worst {worst:.0} us, mean {mean:.0} us"
+             99.9th {p999:.0} us, worst {worst:.0} us, mean {mean:.0} us"
         )?;
         writeln!(
             f,
             "  {:.2} Clarabel programs per sample, {:.1} interior-point iterations per program",
             self.programs_per_sample, self.iterations_per_program
+        )?;
+        let [control_median, control_p999, control_worst] = self.control_us;
+        writeln!(
+            f,
+            "  control (a fixed computation as long as the median sample, timed as often): median \
+             {control_median:.0} us, 99.9th {control_p999:.0} us, worst {control_worst:.0} us"
+        )?;
+        let (at_s, programs, iterations) = self.slowest_sample;
+        writeln!(
+            f,
+            "  slowest sample at t = {at_s:.2} s: {programs} programs, {iterations} iterations"
         )?;
         write!(f, "  RMS speed error {:.2} km/h (raw trace)", self.rmse_kmh)?;
         if let Some((wall_s, simulated_s)) = self.fmu_run {
@@ -266,6 +282,36 @@ impl std::fmt::Display for MpcBenchReport {
         }
         Ok(())
     }
+}
+
+/// Times a fixed computation of about `typical_s` `count` times: median, 99.9th percentile and worst \[µs\].
+/// The work never changes, so its tail measures the machine (preemption, other tenants, frequency changes).
+fn machine_jitter_us(count: usize, typical_s: f64) -> [f64; 3] {
+    let work = |rounds: usize| {
+        let mut x = 1.0_f64;
+        for i in 0..rounds {
+            x = std::hint::black_box(x * 1.000_000_1 + (i as f64) * 1e-12);
+        }
+        x
+    };
+    // Calibrate the rounds to the typical sample time.
+    let started = Instant::now();
+    std::hint::black_box(work(100_000));
+    let per_round_s = started.elapsed().as_secs_f64() / 100_000.0;
+    let rounds = ((typical_s / per_round_s.max(1e-12)) as usize).clamp(1, 10_000_000);
+    let mut times_s: Vec<f64> = (0..count)
+        .map(|_| {
+            let started = Instant::now();
+            std::hint::black_box(work(rounds));
+            started.elapsed().as_secs_f64()
+        })
+        .collect();
+    times_s.sort_by(f64::total_cmp);
+    [
+        quantile(&times_s, 0.5) * 1e6,
+        quantile(&times_s, 0.999) * 1e6,
+        quantile(&times_s, 1.0) * 1e6,
+    ]
 }
 
 /// The `q`-quantile of sorted values.
@@ -338,6 +384,8 @@ pub fn mpc(
     let truck_steps = (ts / truck.params().internal_step_s).round() as usize;
     let samples = (cycle.end_s() / ts).floor() as usize;
     let mut sample_s = Vec::with_capacity(samples);
+    // The slowest sample: its time [s], when [s], programs solved and their iterations.
+    let mut slowest = (0.0, 0.0, 0, 0);
     let mut squared_error = 0.0;
     for k in 0..samples {
         let t_s = k as f64 * ts;
@@ -355,9 +403,20 @@ pub fn mpc(
             gear: outputs.gear,
             engine_speed_rpm: outputs.engine_speed_rpm,
         };
+        let before = driver.mpc_stats().unwrap_or_default();
         let started = Instant::now();
         let pedals = driver.sample(&inputs);
-        sample_s.push(started.elapsed().as_secs_f64());
+        let elapsed_s = started.elapsed().as_secs_f64();
+        sample_s.push(elapsed_s);
+        if elapsed_s > slowest.0 {
+            let after = driver.mpc_stats().unwrap_or_default();
+            slowest = (
+                elapsed_s,
+                t_s,
+                after.programs_solved - before.programs_solved,
+                after.iterations - before.iterations,
+            );
+        }
         let truck_inputs = TruckInputs {
             accelerator_pedal_pct: pedals.accelerator_pedal_pct,
             brake_pedal_pct: pedals.brake_pedal_pct,
@@ -369,6 +428,7 @@ pub fn mpc(
     }
     let mean_us = sample_s.iter().sum::<f64>() / samples.max(1) as f64 * 1e6;
     sample_s.sort_by(f64::total_cmp);
+    let control_us = machine_jitter_us(samples, quantile(&sample_s, 0.5));
     let stats = driver.mpc_stats().ok_or("not an MPC driver")?;
     let micro = |sorted: &[f64], q: f64| quantile(sorted, q) * 1e6;
 
@@ -388,11 +448,14 @@ pub fn mpc(
         sample_us: [
             micro(&sample_s, 0.5),
             micro(&sample_s, 0.99),
+            micro(&sample_s, 0.999),
             micro(&sample_s, 1.0),
             mean_us,
         ],
         programs_per_sample: stats.programs_solved as f64 / stats.samples.max(1) as f64,
         iterations_per_program: stats.iterations as f64 / stats.programs_solved.max(1) as f64,
+        slowest_sample: (slowest.1, slowest.2, slowest.3),
+        control_us,
         rmse_kmh: (squared_error / samples.max(1) as f64).sqrt() * 3.6,
         fmu_run,
     })

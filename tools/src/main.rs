@@ -70,6 +70,8 @@ enum Command {
     Run(fmu_tools::suite::RunArgs),
     /// Run every scenario of tools/scenarios with each controller in parallel; write out/report.md.
     Suite(fmu_tools::suite::SuiteArgs),
+    /// Run a scenario with several controllers and draw them over the same stretch into one PNG.
+    Compare(fmu_tools::suite::CompareArgs),
     /// Identify the simplified vehicle model from the reference truck FMU; write its model file, print the fits.
     Identify(fmu_tools::ident::cli::IdentifyArgs),
     /// Soak: hours of drive cycles back to back through the master; reports NaN, memory and the end time.
@@ -81,7 +83,7 @@ enum Command {
         #[arg(long, default_value_t = 24.0)]
         hours: f64,
         /// Controllers to soak (each in turn).
-        #[arg(long, default_value = "pid,pi_ff")]
+        #[arg(long, default_value = "pid,pi_ff,pi_ff_human,mpc")]
         controllers: String,
         /// Time between recorded rows [s].
         #[arg(long, default_value_t = 1.0)]
@@ -175,6 +177,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
         }
         Command::Run(args) => fmu_tools::suite::run_command(&args)?,
         Command::Suite(args) => fmu_tools::suite::suite_command(&args)?,
+        Command::Compare(args) => fmu_tools::suite::compare_command(&args)?,
         Command::Identify(args) => fmu_tools::ident::cli::identify_command(&args)?,
         Command::Soak {
             scenario,

@@ -564,6 +564,23 @@ pub struct PedalMetrics {
     pub pedal_reversals_per_km: Option<f64>,
 }
 
+/// The RMSSE and the IWR of a run that spends time at full accelerator, on the 10 Hz points where it does not
+/// (the acceptance of a truck that cannot follow the trace at full power is judged outside that time).
+///
+/// A 10 Hz point is at full accelerator when the accelerator, resampled like the speeds (linearly, not smoothed),
+/// is at or above `full_accelerator_pct`. The IWR sums the inertial work of both traces over the other points
+/// only (each point's work from the smoothed traces as in [`J2951Ratings`]); inertial work depends on the path,
+/// so the figure says how the driver drives where it has power left, not what the whole cycle's rating is.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct OutsideFullAccelerator {
+    /// Time at full accelerator (10 Hz points × 0.1 s) \[s\].
+    pub full_accelerator_s: f64,
+    /// RMS speed error on the other points \[km/h\].
+    pub rmsse_kmh: f64,
+    /// IWR on the other points \[%\]; `None` when the target has no inertial work there.
+    pub iwr_pct: Option<f64>,
+}
+
 /// All metrics of one run, serialisable as its JSON report.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Metrics {
@@ -587,6 +604,8 @@ pub struct Metrics {
     pub band: BandViolations,
     /// SAE J2951 drive-quality ratings.
     pub j2951: J2951Ratings,
+    /// RMSSE and IWR outside the time at full accelerator; `None` when the accelerator never reaches it.
+    pub outside_full_accelerator: Option<OutsideFullAccelerator>,
     /// Step-response figures, one per detected step of the desired speed (empty for a road cycle).
     pub steps: Vec<StepResponse>,
     /// Human-likeness of the pedal work.
@@ -639,6 +658,7 @@ impl Metrics {
             max_abs_error_at_s: trace.time_s[max_index],
             band: band_violations(trace, settings),
             j2951,
+            outside_full_accelerator: outside_full_accelerator(trace, settings),
             steps: step_responses(trace, settings),
             pedals: pedal_metrics(trace, settings, per_km),
             gear_changes: trace
@@ -785,6 +805,23 @@ fn rating_pct(driven: f64, target: f64) -> Option<f64> {
 
 /// J2951 steps 1: resampled to 10 Hz, smoothed twice, standstill zeroed.
 fn j2951_speeds(time_s: &[f64], speed_mps: &[f64]) -> Vec<f64> {
+    let mut resampled = resampled_10hz(time_s, speed_mps);
+    let points = resampled.len();
+    let mut scratch = vec![0.0; points];
+    for _ in 0..J2951_SMOOTHING_PASSES {
+        centred_moving_average(&resampled, &mut scratch, J2951_SMOOTHING_POINTS / 2);
+        std::mem::swap(&mut resampled, &mut scratch);
+    }
+    for speed in &mut resampled {
+        if *speed <= J2951_STANDSTILL_MPS {
+            *speed = 0.0;
+        }
+    }
+    resampled
+}
+
+/// `values` linearly interpolated at 10 Hz from the first sample time on.
+fn resampled_10hz(time_s: &[f64], values: &[f64]) -> Vec<f64> {
     let start_s = time_s[0];
     let span_s = time_s[time_s.len() - 1] - start_s;
     // The slack keeps a trace ending on a 0.1 s multiple from losing its last point to rounding.
@@ -797,21 +834,58 @@ fn j2951_speeds(time_s: &[f64], speed_mps: &[f64]) -> Vec<f64> {
             segment += 1;
         }
         let (t0, t1) = (time_s[segment], time_s[segment + 1]);
-        let (v0, v1) = (speed_mps[segment], speed_mps[segment + 1]);
+        let (v0, v1) = (values[segment], values[segment + 1]);
         let fraction = ((t_s - t0) / (t1 - t0)).clamp(0.0, 1.0);
         resampled.push(v0 + (v1 - v0) * fraction);
     }
-    let mut scratch = vec![0.0; points];
-    for _ in 0..J2951_SMOOTHING_PASSES {
-        centred_moving_average(&resampled, &mut scratch, J2951_SMOOTHING_POINTS / 2);
-        std::mem::swap(&mut resampled, &mut scratch);
-    }
-    for speed in &mut resampled {
-        if *speed <= J2951_STANDSTILL_MPS {
-            *speed = 0.0;
-        }
-    }
     resampled
+}
+
+fn outside_full_accelerator(
+    trace: &Trace,
+    settings: &MetricSettings,
+) -> Option<OutsideFullAccelerator> {
+    let accelerator_pct = resampled_10hz(&trace.time_s, &trace.accelerator_pct);
+    let at_full: Vec<bool> = accelerator_pct
+        .iter()
+        .map(|pct| *pct >= settings.full_accelerator_pct)
+        .collect();
+    let full_points = at_full.iter().filter(|full| **full).count();
+    if full_points == 0 {
+        return None;
+    }
+    let target_mps = j2951_speeds(&trace.time_s, &trace.desired_speed_mps);
+    let driven_mps = j2951_speeds(&trace.time_s, &trace.speed_mps);
+    let outside = || (0..at_full.len()).filter(|i| !at_full[*i]);
+    let count = outside().count();
+    let mean_square = outside()
+        .map(|i| (driven_mps[i] - target_mps[i]).powi(2))
+        .sum::<f64>()
+        / count.max(1) as f64;
+    let target_work = inertial_work_per_point(&target_mps, settings);
+    let driven_work = inertial_work_per_point(&driven_mps, settings);
+    let sum = |work: &[f64]| outside().map(|i| work[i]).sum::<f64>();
+    Some(OutsideFullAccelerator {
+        full_accelerator_s: full_points as f64 * J2951_PERIOD_S,
+        rmsse_kmh: mean_square.sqrt() * KMH_PER_MPS,
+        iwr_pct: rating_pct(sum(&driven_work), sum(&target_work)),
+    })
+}
+
+/// Each 10 Hz point's positive inertial work, as [`j2951_totals`] sums it \[J\].
+fn inertial_work_per_point(speed_mps: &[f64], settings: &MetricSettings) -> Vec<f64> {
+    let effective_mass_kg = J2951_EFFECTIVE_MASS_FACTOR * settings.vehicle_mass_kg;
+    let n = speed_mps.len();
+    (0..n)
+        .map(|i| {
+            let acceleration_mps2 = if i > 0 && i + 1 < n {
+                (speed_mps[i + 1] - speed_mps[i - 1]) / (2.0 * J2951_PERIOD_S)
+            } else {
+                0.0
+            };
+            (effective_mass_kg * acceleration_mps2).max(0.0) * speed_mps[i] * J2951_PERIOD_S
+        })
+        .collect()
 }
 
 /// `output[i]` = mean of `input[i - r ..= i + r]`, with `r` shrunk near the ends so the window stays centred.
@@ -1101,6 +1175,69 @@ mod tests {
 
     fn compute(trace: &Trace) -> Metrics {
         Metrics::compute(trace, &MetricSettings::default()).unwrap()
+    }
+
+    #[test]
+    fn a_shortfall_at_full_accelerator_is_left_out_of_the_outside_figures() {
+        // Accelerating from 5 to 25 m/s over 40-60 s; the truck surges behind it from 45 s to 55 s at full
+        // accelerator (held from 43 s to 57 s, past the smoothing's reach), and follows exactly elsewhere.
+        let desired = |t: f64| 5.0 + 20.0 * ((t - 40.0) / 20.0).clamp(0.0, 1.0);
+        let shortfall = |t: f64| {
+            if (45.0..55.0).contains(&t) {
+                // Four surges of 1 m/s: the speed goes up and down, so the inertial work grows (a monotonic
+                // speed's inertial work depends on its end points only).
+                (2.0 * std::f64::consts::PI * (t - 45.0) / 2.5).sin().abs()
+            } else {
+                0.0
+            }
+        };
+        let full = |t: f64| {
+            if (43.0..57.0).contains(&t) {
+                100.0
+            } else {
+                40.0
+            }
+        };
+        let metrics = compute(&trace(
+            100.0,
+            desired,
+            |t| desired(t) - shortfall(t),
+            full,
+            |_| 0.0,
+        ));
+        let outside = metrics
+            .outside_full_accelerator
+            .expect("the run has time at full accelerator");
+        assert!(
+            (outside.full_accelerator_s - 14.0).abs() < 0.11,
+            "{outside:?}"
+        );
+        assert!(outside.rmsse_kmh < 1e-9, "{outside:?}");
+        assert!(outside.iwr_pct.expect("inertial work outside").abs() < 1e-9);
+        let whole_iwr = metrics.j2951.iwr_pct.expect("iwr");
+        assert!(
+            metrics.rmsse_kmh > 0.5 && whole_iwr.abs() > 0.1,
+            "whole run: {} km/h, IWR {whole_iwr} %",
+            metrics.rmsse_kmh
+        );
+
+        // The same shortfall where the accelerator is not at full counts.
+        let metrics = compute(&trace(
+            100.0,
+            desired,
+            |t| desired(t) - shortfall(t),
+            |t| full(t + 10.0),
+            |_| 0.0,
+        ));
+        let outside = metrics
+            .outside_full_accelerator
+            .expect("full accelerator 33-47 s");
+        assert!(outside.rmsse_kmh > 0.3, "{outside:?}");
+        assert!(outside.iwr_pct.expect("iwr").abs() > 0.1, "{outside:?}");
+
+        // Never at full accelerator: no such figures.
+        let metrics = compute(&trace(100.0, desired, desired, |_| 60.0, |_| 0.0));
+        assert_eq!(metrics.outside_full_accelerator, None);
     }
 
     /// A varying target (speeds up and slows down) that never comes near standstill.

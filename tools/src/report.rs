@@ -363,6 +363,171 @@ pub fn plot_run(trace: &Trace, title: &str, options: &PlotOptions, path: &Path) 
     Ok(())
 }
 
+/// The samples of `trace` within `from_s ..= to_s`.
+fn window(trace: &Trace, from_s: f64, to_s: f64) -> std::ops::Range<usize> {
+    let first = trace.time_s.partition_point(|&t| t < from_s);
+    let last = trace.time_s.partition_point(|&t| t <= to_s);
+    first..last.max(first)
+}
+
+/// Draws several runs of one scenario over the same stretch `from_s ..= to_s`: the desired speed with the
+/// tolerance band and each run's speed in one panel, then each run's pedals in a panel of its own; writes a
+/// PNG. `runs` are (label, trace) pairs on the same desired speed.
+pub fn plot_comparison(
+    runs: &[(&str, &Trace)],
+    from_s: f64,
+    to_s: f64,
+    title: &str,
+    options: &PlotOptions,
+    path: &Path,
+) -> PlotResult {
+    let (_, first) = runs.first().ok_or("no run to plot")?;
+    let range = window(first, from_s, to_s);
+    if range.len() < 2 {
+        return Err(format!("fewer than 2 samples between {from_s} s and {to_s} s").into());
+    }
+    let t0 = first.time_s[range.start];
+    let t1 = first.time_s[range.end - 1].max(t0 + 1e-3);
+    let band = speed_band(
+        &first.time_s,
+        &first.desired_speed_mps,
+        options.band_half_window_s,
+        options.band_tolerance_kmh / KMH_PER_MPS,
+    );
+    let kmh = |v: f64| v * KMH_PER_MPS;
+    let mut top_kmh: f64 = 0.0;
+    for (_, trace) in runs {
+        let r = window(trace, from_s, to_s);
+        for i in r {
+            top_kmh = top_kmh
+                .max(trace.speed_mps[i])
+                .max(trace.desired_speed_mps[i]);
+        }
+    }
+    let top_kmh = kmh(top_kmh) + options.band_tolerance_kmh + 3.0;
+
+    let root = BitMapBackend::new(path, options.size_px).into_drawing_area();
+    root.fill(&WHITE)?;
+    let root = if options.text {
+        root.titled(title, ("sans-serif", 22))?
+    } else {
+        root
+    };
+    let height = root.dim_in_pixel().1 as i32;
+    let speed_share = 46;
+    let pedal_share = (100 - speed_share) / runs.len().max(1) as i32;
+    let breaks: Vec<i32> = (0..runs.len())
+        .map(|i| height * (speed_share + pedal_share * i as i32) / 100)
+        .collect();
+    let panels = root.split_by_breakpoints([] as [i32; 0], breaks);
+    let label_area = |text: bool, size: u32| if text { size } else { 0 };
+    let colours = [
+        BLUE,
+        RGBColor(230, 120, 0),
+        RGBColor(120, 0, 160),
+        RGBColor(0, 140, 140),
+    ];
+
+    {
+        let mut chart = ChartBuilder::on(&panels[0])
+            .margin(10)
+            .x_label_area_size(label_area(options.text, 30))
+            .y_label_area_size(label_area(options.text, 60))
+            .build_cartesian_2d(t0..t1, 0.0..top_kmh)?;
+        mesh(&mut chart, options.text, "", "speed [km/h]")?;
+        let mut outline: Vec<(f64, f64)> = range
+            .clone()
+            .map(|i| (first.time_s[i], kmh(band.upper_mps[i])))
+            .collect();
+        outline.extend(
+            range
+                .clone()
+                .rev()
+                .map(|i| (first.time_s[i], kmh(band.lower_mps[i]).max(0.0))),
+        );
+        let band_colour = RGBColor(255, 210, 210);
+        let series =
+            chart.draw_series(std::iter::once(Polygon::new(outline, band_colour.filled())))?;
+        if options.text {
+            series
+                .label(format!(
+                    "±{} km/h / ±{} s band",
+                    options.band_tolerance_kmh, options.band_half_window_s
+                ))
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], band_colour.filled())
+                });
+        }
+        let series = chart.draw_series(LineSeries::new(
+            range
+                .clone()
+                .map(|i| (first.time_s[i], kmh(first.desired_speed_mps[i]))),
+            BLACK.stroke_width(1),
+        ))?;
+        if options.text {
+            series
+                .label("desired speed")
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], BLACK));
+        }
+        for (k, (label, trace)) in runs.iter().enumerate() {
+            let colour = colours[k % colours.len()];
+            let series = chart.draw_series(LineSeries::new(
+                window(trace, from_s, to_s).map(|i| (trace.time_s[i], kmh(trace.speed_mps[i]))),
+                colour.stroke_width(2),
+            ))?;
+            if options.text {
+                series
+                    .label(format!("{label}: speed"))
+                    .legend(move |(x, y)| {
+                        PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+            }
+        }
+        if options.text {
+            legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
+        }
+    }
+
+    for (k, (label, trace)) in runs.iter().enumerate() {
+        let last = k + 1 == runs.len();
+        let mut chart = ChartBuilder::on(&panels[k + 1])
+            .margin(10)
+            .x_label_area_size(label_area(options.text, if last { 40 } else { 30 }))
+            .y_label_area_size(label_area(options.text, 60))
+            .build_cartesian_2d(t0..t1, 0.0..105.0)?;
+        mesh(
+            &mut chart,
+            options.text,
+            if last { "time [s]" } else { "" },
+            &format!("{label} [%]"),
+        )?;
+        let r = window(trace, from_s, to_s);
+        let gas_colour = RGBColor(0, 150, 0);
+        let series = chart.draw_series(LineSeries::new(
+            r.clone()
+                .map(|i| (trace.time_s[i], trace.accelerator_pct[i])),
+            gas_colour.stroke_width(1),
+        ))?;
+        if options.text {
+            series
+                .label(format!("{label}: accelerator"))
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], gas_colour));
+        }
+        let series = chart.draw_series(LineSeries::new(
+            r.map(|i| (trace.time_s[i], trace.brake_pct[i])),
+            RED.stroke_width(1),
+        ))?;
+        if options.text {
+            series
+                .label(format!("{label}: brake"))
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        }
+    }
+    root.present()?;
+    Ok(())
+}
+
 type Coordinates =
     Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>;
 
@@ -619,6 +784,44 @@ pub fn verdicts(runs: &[RunSummary]) -> Vec<String> {
         .collect()
 }
 
+/// The runs with time at full accelerator: their RMSSE and IWR outside it (a truck short of power is judged
+/// there), beside the whole run's; empty when no run reaches full accelerator.
+pub fn full_accelerator_table(runs: &[RunSummary]) -> String {
+    let mut text = String::new();
+    let rows: Vec<_> = runs
+        .iter()
+        .filter_map(|run| {
+            let metrics = run.metrics.as_ref()?;
+            Some((run, metrics, metrics.outside_full_accelerator.as_ref()?))
+        })
+        .collect();
+    if rows.is_empty() {
+        return text;
+    }
+    let _ = writeln!(
+        text,
+        "\n## Outside the time at full accelerator\n\nRuns that spend time at full accelerator, with RMSSE \
+         and IWR on the 10 Hz points where the accelerator is below full (the acceptance of a truck that cannot \
+         follow at full power is judged there; inertial work depends on the path, so that IWR is a guide).\n\n\
+         | scenario | controller | at full accelerator s | RMSSE km/h | RMSSE outside km/h | IWR % | IWR outside % |\n\
+         |---|---|---:|---:|---:|---:|---:|"
+    );
+    for (run, metrics, outside) in rows {
+        let _ = writeln!(
+            text,
+            "| {} | {} | {:.1} | {:.2} | {:.2} | {} | {} |",
+            run.scenario,
+            run.controller_name(),
+            outside.full_accelerator_s,
+            metrics.rmsse_kmh,
+            outside.rmsse_kmh,
+            number(metrics.j2951.iwr_pct, 1),
+            number(outside.iwr_pct, 1)
+        );
+    }
+    text
+}
+
 /// The suite report: table, verdicts, and per run its outcome, faults, figures and links to its files.
 pub fn markdown_report(runs: &[RunSummary], suite_wall_time_s: f64, notes: &[String]) -> String {
     let mut text = String::new();
@@ -637,6 +840,7 @@ pub fn markdown_report(runs: &[RunSummary], suite_wall_time_s: f64, notes: &[Str
          passed through fmi2Get*/fmi2Set* per simulated second (the thesis's simulator allowed 1000).\n"
     );
     text.push_str(&markdown_table(runs));
+    text.push_str(&full_accelerator_table(runs));
     let _ = writeln!(text, "\n## Verdicts\n");
     for line in verdicts(runs) {
         let _ = writeln!(text, "- {line}");
@@ -783,6 +987,25 @@ mod tests {
         plot_run(&trace(400), "t", &options, &path).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         assert_eq!(&bytes[1..4], b"PNG");
+    }
+
+    #[test]
+    fn a_comparison_plot_draws_the_stretch_of_each_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("compare.png");
+        let options = PlotOptions {
+            size_px: (400, 300),
+            text: false,
+            ..PlotOptions::default()
+        };
+        let (a, b) = (trace(400), trace(400));
+        plot_comparison(&[("a", &a), ("b", &b)], 5.0, 25.0, "t", &options, &path).unwrap();
+        assert_eq!(&std::fs::read(&path).unwrap()[1..4], b"PNG");
+        let error = plot_comparison(&[("a", &a)], 500.0, 600.0, "t", &options, &path).unwrap_err();
+        assert!(
+            error.to_string().contains("fewer than 2 samples"),
+            "{error}"
+        );
     }
 
     #[test]

@@ -11,8 +11,8 @@ use rayon::prelude::*;
 
 use crate::metrics::{MetricSettings, Metrics};
 use crate::report::{
-    markdown_report, metrics_trace, plot_font, plot_run, trace_from, write_metrics_json,
-    write_trace_csv, PlotOptions, RunSummary,
+    markdown_report, metrics_trace, plot_comparison, plot_font, plot_run, trace_from,
+    write_metrics_json, write_trace_csv, PlotOptions, RunSummary,
 };
 use crate::scenario::{
     scenario_files, FmuCache, PreparedRun, RunOverrides, Scenario, ScenarioContext, ScenarioError,
@@ -315,7 +315,8 @@ pub struct RunArgs {
     /// the cycle's end.
     #[arg(long)]
     pub cycle: Option<PathBuf>,
-    /// Run only with this controller (an item of the driver's `controller` parameter, e.g. pid, pi_ff).
+    /// Run only with this controller run (an item of the driver's `controller` parameter, e.g. pid, pi_ff, mpc,
+    /// or a variant such as pi_ff_human).
     #[arg(long)]
     pub controller: Option<String>,
     /// Output folder; the run writes `<out>/<scenario>/<controller>/`.
@@ -440,6 +441,7 @@ pub fn suite_command(args: &SuiteArgs) -> Result<(), Box<dyn std::error::Error>>
     };
     let report = run_suite(&options)?;
     print!("{}", crate::report::text_table(&report.runs));
+    print!("{}", crate::report::full_accelerator_table(&report.runs));
     println!();
     for line in crate::report::verdicts(&report.runs) {
         println!("{line}");
@@ -474,5 +476,81 @@ pub fn suite_command(args: &SuiteArgs) -> Result<(), Box<dyn std::error::Error>>
         )
         .into());
     }
+    Ok(())
+}
+
+/// `fmu-tools compare` arguments.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CompareArgs {
+    /// The scenario file (TOML).
+    pub scenario: PathBuf,
+    /// The controller runs to compare (items or variants), in drawing order.
+    #[arg(long, value_delimiter = ',', default_value = "mpc,pi_ff_human")]
+    pub controllers: Vec<String>,
+    /// Start of the stretch \[s\].
+    #[arg(long)]
+    pub from: f64,
+    /// End of the stretch \[s\].
+    #[arg(long)]
+    pub to: f64,
+    /// The PNG to write.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Picture size in pixels, `WIDTHxHEIGHT`.
+    #[arg(long, default_value = "1400x900")]
+    pub size: String,
+    /// Folder of the FMUs named in the scenario (default: `$FMU_DIR`, else `<repo>/target/fmu`).
+    #[arg(long)]
+    pub fmu_dir: Option<PathBuf>,
+}
+
+/// `fmu-tools compare`: runs the scenario with each of the controllers and draws them over the same stretch
+/// (speeds against the desired speed and its band, then each one's pedals) into one PNG.
+pub fn compare_command(args: &CompareArgs) -> Result<(), Box<dyn std::error::Error>> {
+    let context = ScenarioContext::discover(args.fmu_dir.clone());
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let (width, height) = args
+        .size
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse().ok()?, h.parse().ok()?)))
+        .ok_or_else(|| format!("--size {:?}: expected WIDTHxHEIGHT", args.size))?;
+    let fmus = FmuCache::default();
+    let mut traces = Vec::new();
+    for controller in &args.controllers {
+        let prepared =
+            scenario.prepare(&context, &fmus, Some(controller), &RunOverrides::default())?;
+        let roles = prepared.roles.clone();
+        let result = prepared.cosimulation.run()?;
+        if !result.outcome.is_completed() {
+            return Err(format!("{}/{controller}: {}", scenario.name, result.outcome).into());
+        }
+        traces.push((
+            controller.clone(),
+            metrics_trace(&result.recording, &roles)?,
+        ));
+    }
+    let font = plot_font();
+    if let Err(why) = font {
+        eprintln!("note: {why}");
+    }
+    let options = PlotOptions {
+        size_px: (width, height),
+        text: font.is_ok(),
+        ..PlotOptions::default()
+    };
+    let runs: Vec<(&str, &crate::metrics::Trace)> =
+        traces.iter().map(|(c, t)| (c.as_str(), t)).collect();
+    let title = format!(
+        "{}, {} s to {} s: {}",
+        scenario.name,
+        args.from,
+        args.to,
+        args.controllers.join(" and ")
+    );
+    if let Some(folder) = args.out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(folder)?;
+    }
+    plot_comparison(&runs, args.from, args.to, &title, &options, &args.out)?;
+    println!("{}", args.out.display());
     Ok(())
 }

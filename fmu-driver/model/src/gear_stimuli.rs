@@ -1,6 +1,8 @@
 //! Gear stimuli (thesis 4.2, Algorithm 4): tells the controllers when a shift is going on and when the vehicle
 //! does not answer the gas because the gearbox is stuck in neutral, and runs the release-wait-retry sequence.
 
+use serde::{Deserialize, Serialize};
+
 /// What the gear stimuli tell the controllers for one sample.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct GearState {
@@ -11,7 +13,7 @@ pub struct GearState {
 }
 
 /// The stuck-in-neutral sequence.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 enum Phase {
     /// The gas may be used; counts the samples spent in neutral with the gas pressed.
     GasAllowed { neutral_samples: usize },
@@ -28,7 +30,7 @@ enum Phase {
 ///
 /// Time in neutral counts only while the gas is pressed: standing in neutral without asking for power is not
 /// being stuck (a stop at a red light must not turn into a release-and-wait before the start).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct GearStimuli {
     stuck_samples: usize,
     retry_wait_samples: usize,
@@ -37,6 +39,12 @@ pub struct GearStimuli {
 }
 
 impl GearStimuli {
+    /// Takes the sequence's progress from `saved` (an FMU state's, of a driver built alike).
+    pub fn restore(&mut self, saved: &GearStimuli) {
+        self.started = saved.started;
+        self.phase = saved.phase;
+    }
+
     /// Stuck once the gas has been pressed in neutral for `stuck_samples` sample times; retries after the gas has
     /// been at 0 for `retry_wait_samples` more.
     pub fn new(stuck_samples: usize, retry_wait_samples: usize) -> Self {

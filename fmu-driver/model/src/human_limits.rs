@@ -11,10 +11,12 @@
 //! With the limits switched off (the thesis's internal driver) only the first property remains: the pedals step
 //! to the request, and the foot jumps from one pedal to the other within one sample.
 
+use serde::{Deserialize, Serialize};
+
 use crate::ActivePedal;
 
 /// One of the two pedals.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Pedal {
     /// The accelerator (gas) pedal.
     Accelerator,
@@ -33,7 +35,7 @@ impl Pedal {
 }
 
 /// Where the right foot is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Foot {
     /// At rest before the first press: no pedal has been left, so the first press needs no transfer.
     Resting,
@@ -66,7 +68,7 @@ impl Foot {
 }
 
 /// What a controller asks of the pedals, before the human limits [%, 0-100; anything else is clamped].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct PedalRequest {
     /// Requested accelerator position [%].
     pub accelerator_pct: f64,
@@ -94,7 +96,7 @@ fn clean_pct(value: f64) -> f64 {
 }
 
 /// The foot and the pedal under it; see the module doc.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct HumanLimits {
     enabled: bool,
     transfer_samples: usize,
@@ -116,6 +118,20 @@ impl HumanLimits {
             foot: Foot::Resting,
             position_pct: 0.0,
         }
+    }
+
+    /// Takes the foot and pedal position of `saved` (an FMU state's stage, of a driver built alike), keeping
+    /// this stage's limits; refuses a position that is not 0-100 %.
+    pub fn restore_motion(&mut self, saved: &HumanLimits) -> Result<(), String> {
+        if !(0.0..=100.0).contains(&saved.position_pct) {
+            return Err(format!(
+                "the state's pedal position {} % is not 0-100 %",
+                saved.position_pct
+            ));
+        }
+        self.foot = saved.foot;
+        self.position_pct = saved.position_pct;
+        Ok(())
     }
 
     /// The stage with the limits off: only one pedal above 0 at a time.

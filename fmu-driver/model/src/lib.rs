@@ -37,9 +37,11 @@ pub mod pid_driver;
 pub mod ratio;
 pub mod settings;
 
+use serde::{Deserialize, Serialize};
+
 use gear_stimuli::GearStimuli;
 use human_limits::{Foot, HumanLimits};
-use mpc::MpcDriver;
+use mpc::{MpcDriver, MpcState};
 use perception::{delay_samples, Perception, PerceptionDelay};
 use pi_ff::{PiFeedForward, PiFfInputs};
 use pid_driver::PidDriver;
@@ -53,7 +55,7 @@ pub use vehicle_model::IdentifiedModel;
 pub const PREVIEW_POINTS: usize = 10;
 
 /// Which pedal the foot is on, or that it is moving between them (FMU output `active_pedal`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[repr(i32)]
 pub enum ActivePedal {
     /// At rest before the first press.
@@ -74,7 +76,7 @@ impl ActivePedal {
 }
 
 /// What the driver is given every sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DriverInputs {
     /// Desired speed now [m/s].
     pub desired_speed_mps: f64,
@@ -90,7 +92,7 @@ pub struct DriverInputs {
 }
 
 /// What the driver does every sample; held until the next sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct DriverOutputs {
     /// Accelerator pedal position [%], 0-100.
     pub accelerator_pedal_pct: f64,
@@ -120,6 +122,27 @@ pub struct Driver {
     stage: HumanLimits,
     /// How far ahead of the perceived instant the driver reads the desired speed \[s\].
     reference_ahead_s: f64,
+    outputs: DriverOutputs,
+}
+
+/// The controller's dynamic state in a [`DriverState`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+enum ControllerState {
+    Pid(PidDriver),
+    PiFeedForward(PiFeedForward),
+    Mpc(Box<MpcState>),
+}
+
+/// The driver's dynamic state, for the FMU's `fmi2GetFMUstate` / `fmi2SerializeFMUstate`: everything a sample
+/// changes. The rest (settings, prediction model, Clarabel's solvers) is rebuilt from the settings and the
+/// model, and [`Driver::restore`] takes this into a driver built with the same ones.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DriverState {
+    delay: PerceptionDelay,
+    newest: Perception,
+    gear_stimuli: GearStimuli,
+    controller: ControllerState,
+    stage: HumanLimits,
     outputs: DriverOutputs,
 }
 
@@ -233,6 +256,64 @@ impl Driver {
         }
         self.stage.reset();
         self.outputs = AT_REST;
+    }
+
+    /// What a sample changes, to restore with [`Self::restore`] (an FMU state's driver part).
+    pub fn snapshot(&self) -> DriverState {
+        DriverState {
+            delay: self.delay.clone(),
+            newest: self.newest,
+            gear_stimuli: self.gear_stimuli.clone(),
+            controller: match &self.controller {
+                Controller::Pid(pid) => ControllerState::Pid(pid.clone()),
+                Controller::PiFeedForward(pi_ff) => ControllerState::PiFeedForward(pi_ff.clone()),
+                Controller::Mpc(mpc) => ControllerState::Mpc(Box::new(mpc.snapshot())),
+            },
+            stage: self.stage.clone(),
+            outputs: self.outputs,
+        }
+    }
+
+    /// Takes `state` from [`Self::snapshot`] of a driver built with the same settings (and model): the next
+    /// samples are then bit for bit those the saved driver would have computed. A state of another controller
+    /// or shape, or with pedals outside 0-100 %, is refused (naming what does not fit) and nothing changes.
+    pub fn restore(&mut self, state: &DriverState) -> Result<(), String> {
+        let pedals = [
+            state.outputs.accelerator_pedal_pct,
+            state.outputs.brake_pedal_pct,
+        ];
+        if !pedals.iter().all(|p| (0.0..=100.0).contains(p)) {
+            return Err(format!(
+                "the state's pedals {pedals:?} are not within 0-100 %"
+            ));
+        }
+        // Everything is checked on copies and assigned at the end.
+        let mut delay = self.delay.clone();
+        delay.restore(&state.delay)?;
+        let mut stage = self.stage.clone();
+        stage.restore_motion(&state.stage)?;
+        let mut gear_stimuli = self.gear_stimuli.clone();
+        gear_stimuli.restore(&state.gear_stimuli);
+        match (&mut self.controller, &state.controller) {
+            (Controller::Pid(pid), ControllerState::Pid(saved)) => *pid = saved.clone(),
+            (Controller::PiFeedForward(pi_ff), ControllerState::PiFeedForward(saved)) => {
+                *pi_ff = saved.clone();
+            }
+            // Last of the checks, and itself all or nothing: the solvers stay the ones built for this driver.
+            (Controller::Mpc(mpc), ControllerState::Mpc(saved)) => mpc.restore(saved)?,
+            _ => {
+                return Err(format!(
+                    "the state is of another controller than this driver's {:?}",
+                    self.settings.controller
+                ))
+            }
+        }
+        self.delay = delay;
+        self.newest = state.newest;
+        self.gear_stimuli = gear_stimuli;
+        self.stage = stage;
+        self.outputs = state.outputs;
+        Ok(())
     }
 
     /// One driver sample, to be called once every `settings().sample_time_s`; the pedals are then held until the

@@ -1,11 +1,13 @@
 //! The PID driver's pedal filter (thesis 4.2): a first-order low-pass plus a largest change per sample.
 
+use serde::{Deserialize, Serialize};
+
 /// Pedal positions below this [%] count as 0: a low-pass only approaches 0, and a pedal that rests a hundredth of
 /// a percent down is released for the vehicle and for the one-pedal rule alike.
 pub const PEDAL_RESOLUTION_PCT: f64 = 0.01;
 
 /// Smooths one controller's pedal demand so that it moves like a foot rather than like a PID output.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PedalFilter {
     time_constant_s: f64,
     max_step_pct: f64,

@@ -1,10 +1,12 @@
 //! What the driver perceives: the inputs, cleaned of values a master should not send, and delayed by the
 //! reaction time in a ring buffer that is allocated once.
 
+use serde::{Deserialize, Serialize};
+
 use crate::{DriverInputs, PREVIEW_POINTS};
 
 /// One sample of what the driver sees and feels.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Perception {
     /// Desired speed now [m/s], >= 0.
     pub desired_speed_mps: f64,
@@ -99,7 +101,7 @@ pub fn delay_samples(delay_s: f64, sample_time_s: f64) -> usize {
 }
 
 /// The reaction-time delay: a ring buffer of perceptions, sized once at construction.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PerceptionDelay {
     /// `delay + 1` perceptions; `next` is where the newest goes, and after it the oldest sits.
     buffer: Vec<Perception>,
@@ -115,6 +117,23 @@ impl PerceptionDelay {
             next: 0,
             primed: false,
         }
+    }
+
+    /// Takes the buffer of `saved` (an FMU state's delay, of a driver built alike); refuses one of another
+    /// length.
+    pub fn restore(&mut self, saved: &PerceptionDelay) -> Result<(), String> {
+        if saved.buffer.len() != self.buffer.len() || saved.next >= saved.buffer.len() {
+            return Err(format!(
+                "the state's reaction delay holds {} samples (next {}), this driver's {}",
+                saved.buffer.len(),
+                saved.next,
+                self.buffer.len()
+            ));
+        }
+        self.buffer.copy_from_slice(&saved.buffer);
+        self.next = saved.next;
+        self.primed = saved.primed;
+        Ok(())
     }
 
     /// The delay in samples.

@@ -1,6 +1,8 @@
 //! The thesis's internal driver (section 2.4): a PI controller plus a feed-forward that turns the previewed
 //! desired acceleration and the road load at the desired speed into a pedal through an inverse vehicle model.
 
+use serde::{Deserialize, Serialize};
+
 use std::f64::consts::PI;
 
 use crate::gear_stimuli::GearState;
@@ -12,7 +14,7 @@ use crate::settings::DriverSettings;
 const GRAVITY_MPS2: f64 = 9.81;
 
 /// A point-mass truck run backwards: from a wanted acceleration to the pedal that gives it.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct InverseVehicleModel {
     mass_kg: f64,
     cda_m2: f64,
@@ -131,7 +133,7 @@ impl InverseVehicleModel {
 }
 
 /// PI in acceleration units on top of the feed-forward; one signed demand picks one pedal.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PiFeedForward {
     model: InverseVehicleModel,
     kp: f64,

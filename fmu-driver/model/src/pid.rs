@@ -1,13 +1,15 @@
 //! One pedal's PID controller: thesis eq. 4.1-4.3 with the derivative on the measurement and conditional
 //! integration (Algorithm 3).
 
+use serde::{Deserialize, Serialize};
+
 /// A discrete PID whose output is a pedal position [%], saturated to 0-100.
 ///
 /// `u_k = Kp e_k + I_k - Kd (y_k - y_{k-1}) / Ts`, `e_k = r_k - y_k` (thesis eq. 4.2-4.3). The derivative acts on
 /// the measurement so a step of the reference gives no kick (thesis 4.1). The gains are per second (the thesis's
 /// per-sample `KI` and `KD` divided and multiplied by `Ts`), so they do not change with the sample time.
 /// For the brake, feed the negated reference and measurement: the brake acts when the vehicle is too fast.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Pid {
     integration_band: f64,
     kp: f64,

@@ -1,6 +1,8 @@
 //! The thesis's PID driver (ch. 4, Fig. 4.1): a gas PID and a brake PID, the pedal filter, the lock, and the
 //! gear stimuli's answer; its request then goes through the shared human limits.
 
+use serde::{Deserialize, Serialize};
+
 use crate::gear_stimuli::GearState;
 use crate::human_limits::{Foot, Pedal, PedalRequest};
 use crate::pedal_filter::PedalFilter;
@@ -10,7 +12,7 @@ use crate::ratio::RatioEstimate;
 use crate::settings::DriverSettings;
 
 /// Two PIDs, two filters and the lock.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PidDriver {
     gas: Pid,
     brake: Pid,

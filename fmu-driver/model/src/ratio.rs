@@ -1,6 +1,8 @@
 //! The driveline's total ratio (gear x final drive), estimated from what the driver perceives: a driver knows
 //! which gear the truck is in from the engine's sound and how it pulls.
 
+use serde::{Deserialize, Serialize};
+
 use std::f64::consts::PI;
 
 /// Below this speed [m/s] engine speed x tyre radius / speed is meaningless (clutch slipping, sensor
@@ -8,7 +10,7 @@ use std::f64::consts::PI;
 const MIN_SPEED_MPS: f64 = 1.0;
 
 /// Total ratio from engine speed, speed and tyre radius, held through shifts.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct RatioEstimate {
     tyre_radius_m: f64,
     start_total_ratio: f64,

@@ -1,6 +1,8 @@
 //! The driver's settings: one plain struct, one doc line per field (unit, default, source), `Default` and
 //! `validate()`, in the shape of Clarabel's settings. Field names are the FMU parameter names.
 
+use serde::{Deserialize, Serialize};
+
 use std::fmt;
 
 use crate::perception::delay_samples;
@@ -9,7 +11,7 @@ use crate::PREVIEW_POINTS;
 /// Which controller computes the pedal demand (FMU parameter `controller`, an enumeration).
 ///
 /// The discriminants are the FMU enumeration values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[repr(i32)]
 pub enum ControllerKind {
     /// `pid`: the thesis's PID driver (ch. 4): two PIDs, pedal filter, lock, gear stimuli.
@@ -80,7 +82,7 @@ impl std::error::Error for SettingsError {}
 /// "truck table" is `truck-parameters.md` (40 t combination, Scania DC09 9 L engine). "Tuned" means tuned in
 /// closed loop on the thesis's step test and the ARB transient with a 40 t / 9 L point-mass truck and checked on
 /// `vehicle-model`'s reference truck (see `tests/`): the thesis gives no gains (its Table 4.1 is lost).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DriverSettings {
     /// Controller: `Pid` (1) or `PiFeedForward` (2); default `Pid` (issue 3: the thesis's driver is the subject).
     pub controller: ControllerKind,
@@ -185,18 +187,22 @@ pub struct DriverSettings {
     /// Feed-forward deceleration at 100 % brake pedal [m/s²], 0.5-15; default 5 (truck table: UN R13 N3).
     pub ff_full_brake_deceleration_mps2: f64,
 
-    /// MPC: prediction horizon \[s\], 0.5-10, within the preview's reach (reaction time + horizon + one model
-    /// sample <= 10 x `preview_step_s`); default 4.0 (tuned: long enough to see a cycle's accelerations and stops
-    /// coming, short enough for the 5 s preview).
+    /// MPC: prediction horizon \[s\], 0.5-10, within the preview's reach (reaction time + horizon +
+    /// `mpc_lead_s` <= 10 x `preview_step_s`); default 4.0 (tuned: sees a step or a stop coming early enough;
+    /// 2 s tracks the ARB transient as well but loses the step test).
     pub mpc_horizon_s: f64,
     /// MPC: pedal moves over the horizon (move blocking: the pedal holds between moves, the blocks grow
-    /// linearly in length from the first, one model sample long, to the last) [-], 1-30; default 8 (tuned).
+    /// linearly in length, the first about a model sample long) [-], 1-30 and at most the horizon's driver
+    /// samples; default 8 (tuned: 5 misses the IWR band on the ARB transient, 12 adds pedal reversals).
     pub mpc_control_moves: i32,
     /// MPC: forecast the gear shifts over the horizon by running the model file's gear selector (thesis
     /// Alg. 1, with its lockout) on the desired speed, so that the plan sees the traction interruptions and the
-    /// higher gears' weaker pull coming; false holds the gear perceived now. Default true (tuned).
+    /// higher gears' weaker pull coming; false holds the gear perceived now. Default true (ARB transient RMSSE
+    /// 0.23 against 0.27 km/h with the 16 L engine, 1.88 against 1.94 with the 9 L).
     pub mpc_shift_forecast: bool,
-    /// MPC: how far ahead of each predicted instant it reads the desired speed it aims at \[s\], 0-1; default 0.0.
+    /// MPC: how far ahead of each predicted instant it reads the desired speed it aims at \[s\], 0-1; default 0.1
+    /// (tuned: a little lead for where the truck runs out of power, 9 L ARB transient RMSSE 1.88 against 1.91
+    /// km/h, for 0.23 against 0.22 with the 16 L; the reaction time is made up for by the prediction itself).
     pub mpc_lead_s: f64,
     /// MPC: weight on the squared speed error against the previewed desired speed [per (m/s)² s], 0-1000;
     /// default 40 (tuned; at the start of the horizon, see `mpc_error_decay_s`).
@@ -211,7 +217,7 @@ pub struct DriverSettings {
     /// above the gas, so that coasting is preferred to braking).
     pub mpc_brake_weight: f64,
     /// MPC: weight on the squared pedal change from one move to the next [per (full stroke)²], 0-1000; default
-    /// 0.5 (tuned: smooth pedals without lagging the trace).
+    /// 2 (tuned with the speed weight: smooth pedals, and IWR within -2 ... +4 % on the ARB transient).
     pub mpc_pedal_change_weight: f64,
     /// MPC: the other pedal's problem must be cheaper by this much to switch pedals [cost units, those of the
     /// weights], 0-100; default 0.02 (tuned: keeps the foot from hunting between the pedals at a tie).
@@ -222,13 +228,13 @@ pub struct DriverSettings {
     /// default 1.0 (tuned).
     pub mpc_input_noise_pct: f64,
     /// MPC observer: how fast the integrating disturbance (grade, mass, model error; as brake pedal) may drift
-    /// [% per square-root second], 0-1000; default 3.0 (tuned: a grade change of 1 % is found in about 2 s).
+    /// [% per square-root second], 0-1000; default 3.0 (tuned).
     pub mpc_disturbance_noise_pct: f64,
     /// MPC observer: how fast the gas's gain may drift from the model's, relative [per square-root second],
     /// 0-10; default 0.05 (tuned: learns the 16 L engine's 2.2 times the 9 L's pull, or an empty trailer, over
     /// the first accelerations).
     pub mpc_gain_noise: f64,
-    /// MPC: Clarabel's iteration limit per quadratic program [-], 1-1000; default 50 (the problems take 8-15
+    /// MPC: Clarabel's iteration limit per quadratic program [-], 1-1000; default 50 (the programs take about 6
     /// iterations). A sample whose program is not solved falls back to the PID law.
     pub mpc_max_iterations: i32,
 }
@@ -276,7 +282,7 @@ impl DriverSettings {
         mpc_horizon_s: 4.0,
         mpc_control_moves: 8,
         mpc_shift_forecast: true,
-        mpc_lead_s: 0.2,
+        mpc_lead_s: 0.1,
         mpc_speed_weight: 40.0,
         mpc_error_decay_s: 1.0,
         mpc_gas_weight: 0.01,

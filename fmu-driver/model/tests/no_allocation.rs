@@ -41,11 +41,7 @@ unsafe impl GlobalAlloc for CountingAllocator {
 static GLOBAL: CountingAllocator = CountingAllocator;
 
 fn inputs(k: usize, speed_mps: f64) -> DriverInputs {
-    let desired_mps = if (k / 1000).is_multiple_of(2) {
-        15.0
-    } else {
-        5.0
-    };
+    let desired_mps = if k % 2000 < 1000 { 15.0 } else { 5.0 };
     DriverInputs {
         desired_speed_mps: desired_mps,
         desired_speed_ahead_mps: [desired_mps; PREVIEW_POINTS],

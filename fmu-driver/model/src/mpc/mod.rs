@@ -37,6 +37,7 @@ pub mod model;
 pub mod observer;
 pub mod qp;
 
+use serde::{Deserialize, Serialize};
 use vehicle_model::IdentifiedModel;
 
 use crate::gear_stimuli::GearState;
@@ -46,8 +47,8 @@ use crate::pid_driver::PidDriver;
 use crate::settings::{DriverSettings, SettingsError};
 
 use model::{GearPhase, PredictionModel};
-use observer::{Observer, ObserverNoise};
-use qp::{upper_index, PedalBounds, PedalQp, QpOutcome};
+use observer::{Observer, ObserverNoise, ObserverState};
+use qp::{known_failure, upper_index, PedalBounds, PedalQp, QpOutcome};
 
 /// Upper bound of a move that must stay off [fraction]: a hair above 0 keeps the program's interior non-empty.
 const OFF: f64 = 1e-7;
@@ -166,6 +167,31 @@ pub struct MpcDriver {
     plan: [Plan; 2],
 
     stats: MpcStats,
+}
+
+/// The MPC's dynamic state (an FMU state's part): what [`MpcDriver::reset`] resets. The rest (model, programs,
+/// weights, scratch) follows from the settings and the model and is rebuilt, Clarabel's solvers included.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MpcState {
+    /// Per observer of the bank: filter, tick of its estimate, gear its state is scaled for.
+    bank: Vec<(ObserverState, u64, u8)>,
+    anchor: usize,
+    fallback: PidDriver,
+    sample: u64,
+    applied: Vec<(f64, f64)>,
+    phases: Vec<GearPhase>,
+    observer_tick: u64,
+    perceived_tick: u64,
+    observer_gear: u8,
+    started: bool,
+    last_gear: u8,
+    engaged_once: bool,
+    neutral_samples: usize,
+    engaged_samples: usize,
+    /// Per program: its failure (None: solved), cost and request [%].
+    plan: [(Option<String>, f64, f64); 2],
+    /// [`MpcStats`] with the failure as its name.
+    stats: (u64, u64, u64, Option<String>, u64, u64),
 }
 
 /// One observer of the bank: the filter, the tick of its estimate and the gear its state is scaled for.
@@ -394,6 +420,144 @@ impl MpcDriver {
         self.engaged_samples = usize::MAX / 2;
         self.plan = [NO_PLAN; 2];
         self.stats = MpcStats::default();
+    }
+
+    /// The dynamic state, to restore with [`Self::restore`] into an MPC built alike.
+    pub fn snapshot(&self) -> MpcState {
+        let outcome_name = |outcome: QpOutcome| match outcome {
+            QpOutcome::Solved => None,
+            QpOutcome::Failed(name) => Some(name.to_string()),
+        };
+        let stats = self.stats;
+        MpcState {
+            bank: self
+                .bank
+                .iter()
+                .map(|o| (o.filter.snapshot(), o.tick, o.gear))
+                .collect(),
+            anchor: self.anchor,
+            fallback: self.fallback.clone(),
+            sample: self.sample,
+            applied: self.applied.clone(),
+            phases: self.phases.clone(),
+            observer_tick: self.observer_tick,
+            perceived_tick: self.perceived_tick,
+            observer_gear: self.observer_gear,
+            started: self.started,
+            last_gear: self.last_gear,
+            engaged_once: self.engaged_once,
+            neutral_samples: self.neutral_samples,
+            engaged_samples: self.engaged_samples,
+            plan: self
+                .plan
+                .map(|p| (outcome_name(p.outcome), p.cost, p.request_pct)),
+            stats: (
+                stats.samples,
+                stats.fallback_samples,
+                stats.pedal_switches,
+                stats.first_failure.map(str::to_string),
+                stats.programs_solved,
+                stats.iterations,
+            ),
+        }
+    }
+
+    /// Takes a state from [`Self::snapshot`] of an MPC built with the same settings and model; refuses one of
+    /// another shape (bank, history lengths, gears the model does not have, an unknown solver status), and
+    /// then changes nothing.
+    pub fn restore(&mut self, state: &MpcState) -> Result<(), String> {
+        if state.bank.len() != self.bank.len()
+            || state.applied.len() != self.applied.len()
+            || state.phases.len() != self.phases.len()
+            || state.anchor >= self.bank.len()
+        {
+            return Err(format!(
+                "the MPC state (bank {}, anchor {}, history {} / {}) does not fit this MPC (bank {}, history {} / {})",
+                state.bank.len(),
+                state.anchor,
+                state.applied.len(),
+                state.phases.len(),
+                self.bank.len(),
+                self.applied.len(),
+                self.phases.len()
+            ));
+        }
+        let gears = 1..=self.model.top_gear();
+        let gear_ok = |gear: u8| gears.contains(&gear);
+        if !state.bank.iter().all(|(_, _, gear)| gear_ok(*gear))
+            || !state.phases.iter().all(|phase| gear_ok(phase.gear))
+            || !gear_ok(state.observer_gear)
+            || !gear_ok(state.last_gear)
+        {
+            return Err(format!(
+                "the MPC state names a gear outside this model's {}-{}",
+                gears.start(),
+                gears.end()
+            ));
+        }
+        if !state
+            .applied
+            .iter()
+            .all(|(gas, brake)| (0.0..=100.0).contains(gas) && (0.0..=100.0).contains(brake))
+        {
+            return Err("the MPC state holds a pedal outside 0-100 %".to_string());
+        }
+        let failure = |name: &Option<String>| -> Result<QpOutcome, String> {
+            match name {
+                None => Ok(QpOutcome::Solved),
+                Some(name) => known_failure(name).map(QpOutcome::Failed).ok_or_else(|| {
+                    format!("the MPC state names an unknown solver status {name:?}")
+                }),
+            }
+        };
+        let plan = [
+            Plan {
+                outcome: failure(&state.plan[0].0)?,
+                cost: state.plan[0].1,
+                request_pct: state.plan[0].2,
+            },
+            Plan {
+                outcome: failure(&state.plan[1].0)?,
+                cost: state.plan[1].1,
+                request_pct: state.plan[1].2,
+            },
+        ];
+        let first_failure = match failure(&state.stats.3)? {
+            QpOutcome::Solved => None,
+            QpOutcome::Failed(name) => Some(name),
+        };
+        // The filters last: a filter that refuses its state leaves the ones before it restored, so check all
+        // on copies first.
+        let mut bank = self.bank.clone();
+        for (observer, (filter, tick, gear)) in bank.iter_mut().zip(&state.bank) {
+            observer.filter.restore(filter)?;
+            observer.tick = *tick;
+            observer.gear = *gear;
+        }
+        self.bank = bank;
+        self.anchor = state.anchor;
+        self.fallback = state.fallback.clone();
+        self.sample = state.sample;
+        self.applied.copy_from_slice(&state.applied);
+        self.phases.copy_from_slice(&state.phases);
+        self.observer_tick = state.observer_tick;
+        self.perceived_tick = state.perceived_tick;
+        self.observer_gear = state.observer_gear;
+        self.started = state.started;
+        self.last_gear = state.last_gear;
+        self.engaged_once = state.engaged_once;
+        self.neutral_samples = state.neutral_samples;
+        self.engaged_samples = state.engaged_samples;
+        self.plan = plan;
+        self.stats = MpcStats {
+            samples: state.stats.0,
+            fallback_samples: state.stats.1,
+            pedal_switches: state.stats.2,
+            first_failure,
+            programs_solved: state.stats.4,
+            iterations: state.stats.5,
+        };
+        Ok(())
     }
 
     /// What the MPC has done in this episode.

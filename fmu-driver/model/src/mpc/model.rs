@@ -14,6 +14,8 @@
 //! and model error), which enters where the grade does, as brake pedal. The inputs over a model sample are the
 //! averages of the pedals the driver holds in it (the driver samples faster than the model).
 
+use serde::{Deserialize, Serialize};
+
 use vehicle_model::identified::{GearScaling, IdentifiedModel, INPUT_COUNT};
 use vehicle_model::GearSelector;
 
@@ -21,7 +23,7 @@ use vehicle_model::GearSelector;
 const RPM_PER_RAD_PER_S: f64 = 30.0 / std::f64::consts::PI;
 
 /// What the gearbox does over a stretch of time, as far as the model is concerned.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct GearPhase {
     /// The engaged gear, or the last engaged one while the clutch is open (its output scale still applies).
     pub gear: u8,

@@ -27,6 +27,8 @@
 //! disturbance. After [`OUTLIER_RESYNC_S`] of such measurements in a row the filter believes the sensor again
 //! and sets its speed to the measurement, forgetting the disturbance it may have learnt from the bad signal.
 
+use serde::{Deserialize, Serialize};
+
 use super::model::PredictionModel;
 
 /// Below this measured speed [m/s] the truck counts as standing.
@@ -91,7 +93,52 @@ pub struct Observer {
     resync_after: usize,
 }
 
+/// The filter's dynamic state (an FMU state's part): the estimate, its covariance and the outlier logic.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ObserverState {
+    z: Vec<f64>,
+    p: Vec<f64>,
+    last_measurement: Option<f64>,
+    stale: bool,
+    outliers: usize,
+}
+
 impl Observer {
+    /// The dynamic state, to restore with [`Self::restore`] into a filter built alike.
+    pub fn snapshot(&self) -> ObserverState {
+        ObserverState {
+            z: self.z.clone(),
+            p: self.p.clone(),
+            last_measurement: self.last_measurement,
+            stale: self.stale,
+            outliers: self.outliers,
+        }
+    }
+
+    /// Takes a state from [`Self::snapshot`] of a filter built alike; refuses one of another size or with
+    /// values that are not finite, and then changes nothing.
+    pub fn restore(&mut self, state: &ObserverState) -> Result<(), String> {
+        if state.z.len() != self.z.len() || state.p.len() != self.p.len() {
+            return Err(format!(
+                "the observer state has {} + {} values, this filter {} + {}",
+                state.z.len(),
+                state.p.len(),
+                self.z.len(),
+                self.p.len()
+            ));
+        }
+        if !state.z.iter().chain(&state.p).all(|v| v.is_finite())
+            || state.last_measurement.is_some_and(|v| !v.is_finite())
+        {
+            return Err("the observer state holds a value that is not finite".to_string());
+        }
+        self.z.copy_from_slice(&state.z);
+        self.p.copy_from_slice(&state.p);
+        self.last_measurement = state.last_measurement;
+        self.stale = state.stale;
+        self.outliers = state.outliers;
+        Ok(())
+    }
     /// A filter for `model` at rest (its rest state), with `noise`.
     pub fn new(model: &PredictionModel, noise: ObserverNoise) -> Self {
         let n = model.state_count();

@@ -30,6 +30,33 @@ pub enum QpOutcome {
     Failed(&'static str),
 }
 
+/// Every failure name a [`QpOutcome::Failed`] can carry, so that one read back from an FMU state becomes the
+/// same `&'static str` again.
+const FAILURE_NAMES: [&str; 13] = [
+    "Unsolved",
+    "Solved",
+    "PrimalInfeasible",
+    "DualInfeasible",
+    "AlmostSolved",
+    "AlmostPrimalInfeasible",
+    "AlmostDualInfeasible",
+    "MaxIterations",
+    "MaxTime",
+    "NumericalError",
+    "InsufficientProgress",
+    "CallbackTerminated",
+    "non-finite solution",
+];
+
+/// The failure name `name` as the one `&'static str` the solver gives (also "data update refused").
+pub fn known_failure(name: &str) -> Option<&'static str> {
+    FAILURE_NAMES
+        .iter()
+        .chain(&["data update refused"])
+        .find(|known| **known == name)
+        .copied()
+}
+
 /// The name of a Clarabel status, for the warning (no allocation).
 fn status_name(status: SolverStatus) -> &'static str {
     match status {

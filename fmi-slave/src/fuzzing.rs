@@ -5,7 +5,7 @@
 //! promise: no call panics (a panic caught inside would come back as `fmi2Fatal`, which fails here), every
 //! status is a valid `fmi2Status`, and outputs read in a good state are finite.
 
-use std::ffi::{c_char, CString};
+use std::ffi::{c_char, CStr, CString};
 use std::ptr;
 
 use crate::instance as api;
@@ -71,6 +71,30 @@ fn check(status: sys::fmi2Status, what: &str) {
 /// # Panics
 /// When the promise is broken: that is what the fuzzer looks for.
 pub fn run<M: SlaveModel>(data: &[u8]) {
+    run_with::<M>(data, None, &[]);
+}
+
+/// [`run`] with instances given `resource_location` (an `fmuResourceLocation` URI), so that a model that reads
+/// its resources (the driver's MPC its prediction model) can be initialized and stepped, and with the Integer
+/// (or enumeration) variables `integers` (value reference, value) set on each new instance, so that the
+/// sequence runs a configuration random values would seldom reach (the driver's MPC).
+///
+/// # Panics
+/// When the promise is broken.
+pub fn run_with<M: SlaveModel>(
+    data: &[u8],
+    resource_location: Option<&CStr>,
+    integers: &[(u32, i32)],
+) {
+    // SAFETY (for the closure's calls): `c` is a live instance, one value reference and one value each.
+    let configure = |c: sys::fmi2Component| {
+        for (value_reference, value) in integers {
+            // SAFETY: see above.
+            let status = unsafe { api::set_integer::<M>(c, value_reference, 1, value) };
+            assert_eq!(status, OK, "setting integer {value_reference} to {value}");
+        }
+    };
+    let resources = resource_location.map_or(ptr::null(), CStr::as_ptr);
     let mut bytes = Bytes { data };
     let variables = M::variables();
     let value_references: Vec<u32> = variables.iter().map(|v| v.value_reference).collect();
@@ -90,13 +114,14 @@ pub fn run<M: SlaveModel>(data: &[u8]) {
             name.as_ptr(),
             sys::fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
-            ptr::null(),
+            resources,
             &functions,
             0,
             1,
         )
     };
     assert!(!c.is_null(), "instantiate with the right GUID");
+    configure(c);
     let mut time_s = 0.0;
     let mut steps = 0;
     while !bytes.is_empty() && steps < 2000 {
@@ -267,12 +292,13 @@ pub fn run<M: SlaveModel>(data: &[u8]) {
                         name.as_ptr(),
                         sys::fmi2Type_fmi2CoSimulation,
                         guid.as_ptr(),
-                        ptr::null(),
+                        resources,
                         &functions,
                         0,
                         i32::from(bytes.byte() % 2),
                     );
                     assert!(!c.is_null(), "instantiate again");
+                    configure(c);
                     time_s = 0.0;
                     OK
                 }
@@ -306,6 +332,20 @@ pub fn run<M: SlaveModel>(data: &[u8]) {
 /// # Panics
 /// When that promise is broken.
 pub fn run_state<M: SlaveModel>(data: &[u8]) {
+    run_state_with::<M>(data, None, &[]);
+}
+
+/// [`run_state`] with instances given `resource_location` and the Integer (or enumeration) variables
+/// `integers` (value reference, value) set before initialization: the state of a model in another
+/// configuration (the driver's MPC) is fuzzed alike.
+///
+/// # Panics
+/// When the promise is broken.
+pub fn run_state_with<M: SlaveModel>(
+    data: &[u8],
+    resource_location: Option<&CStr>,
+    integers: &[(u32, i32)],
+) {
     if !M::SUPPORTS_FMU_STATE {
         return;
     }
@@ -323,18 +363,30 @@ pub fn run_state<M: SlaveModel>(data: &[u8]) {
             c"state".as_ptr(),
             sys::fmi2Type_fmi2CoSimulation,
             guid.as_ptr(),
-            ptr::null(),
+            resource_location.map_or(ptr::null(), CStr::as_ptr),
             &functions,
             0,
             0,
         );
         assert!(!c.is_null());
-        check(api::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0), "setup");
-        check(api::enter_initialization_mode::<M>(c), "enter");
-        check(api::exit_initialization_mode::<M>(c), "exit");
+        for (value_reference, value) in integers {
+            assert_eq!(
+                api::set_integer::<M>(c, value_reference, 1, value),
+                OK,
+                "setting integer {value_reference} to {value}"
+            );
+        }
+        // The configuration must initialize and run: a state fuzz of a model that never started tests nothing.
+        assert_eq!(
+            api::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),
+            OK,
+            "setup"
+        );
+        assert_eq!(api::enter_initialization_mode::<M>(c), OK, "enter");
+        assert_eq!(api::exit_initialization_mode::<M>(c), OK, "exit");
         let mut t = 0.0;
         for _ in 0..20 {
-            check(api::do_step::<M>(c, t, 0.05, 1), "step");
+            assert_eq!(api::do_step::<M>(c, t, 0.05, 1), OK, "step");
             t += 0.05;
         }
         let mut state: sys::fmi2FMUstate = ptr::null_mut();

@@ -20,6 +20,29 @@ use fmi_slave::{
 /// there from `fmu-vehicle/resources/` when the FMU is packaged).
 pub const SHIPPED_MODEL_FILE: &str = "simplified_model.json";
 
+/// What the fuzz targets and the corpus replays need to run the driver outside a packaged FMU: the MPC's model
+/// file where the source tree keeps it, and the value reference of `controller`.
+pub mod source_tree {
+    use std::ffi::CStr;
+
+    /// `fmuResourceLocation` of `fmu-vehicle/resources/`, which holds the model file the packager copies into
+    /// Driver.fmu's `resources/`.
+    pub const RESOURCE_LOCATION: &CStr = match CStr::from_bytes_with_nul(
+        concat!(
+            "file://",
+            env!("CARGO_MANIFEST_DIR"),
+            "/../fmu-vehicle/resources\0"
+        )
+        .as_bytes(),
+    ) {
+        Ok(location) => location,
+        Err(_) => panic!("the resource location has a NUL inside"),
+    };
+
+    /// Value reference of the `controller` parameter (1 pid, 2 pi_ff, 3 mpc).
+    pub const CONTROLLER: u32 = 100;
+}
+
 /// The driver FMU's model: the settings as the master set them, the current inputs, and the driver built
 /// from the settings at the end of initialization.
 pub struct DriverFmu {
@@ -683,6 +706,21 @@ mod tests {
             ..DriverSettings::DEFAULT
         };
         Driver::with_prediction_model(settings, &loaded).expect("an MPC driver");
+    }
+
+    #[test]
+    fn the_source_tree_constants_name_the_controller_and_the_model_file() {
+        let controller = VARIABLES
+            .iter()
+            .find(|v| v.name == "controller")
+            .expect("controller");
+        assert_eq!(controller.value_reference, source_tree::CONTROLLER);
+        let location = source_tree::RESOURCE_LOCATION.to_str().expect("UTF-8");
+        let folder = location.strip_prefix("file://").expect("a file URI");
+        assert!(
+            Path::new(folder).join(SHIPPED_MODEL_FILE).is_file(),
+            "{folder}"
+        );
     }
 
     #[test]

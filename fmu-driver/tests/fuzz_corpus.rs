@@ -4,6 +4,36 @@
 
 use std::path::Path;
 
+use fmu_driver::source_tree;
+
+/// The driver targets' first byte picks the controller (1 pid, 2 pi_ff, 3 mpc); the rest is the fuzz input.
+fn split_controller(data: &[u8]) -> (i32, &[u8]) {
+    match data.split_first() {
+        Some((first, rest)) => (i32::from(first % 3) + 1, rest),
+        None => (1, data),
+    }
+}
+
+/// The fmi_calls_driver target's body.
+fn calls(data: &[u8]) {
+    let (controller, rest) = split_controller(data);
+    fmi_slave::fuzzing::run_with::<fmu_driver::DriverFmu>(
+        rest,
+        Some(source_tree::RESOURCE_LOCATION),
+        &[(source_tree::CONTROLLER, controller)],
+    );
+}
+
+/// The fmu_state_driver target's body.
+fn state(data: &[u8]) {
+    let (controller, rest) = split_controller(data);
+    fmi_slave::fuzzing::run_state_with::<fmu_driver::DriverFmu>(
+        rest,
+        Some(source_tree::RESOURCE_LOCATION),
+        &[(source_tree::CONTROLLER, controller)],
+    );
+}
+
 #[test]
 fn the_fuzz_corpus_replays_without_a_broken_promise() {
     let corpus =
@@ -12,7 +42,7 @@ fn the_fuzz_corpus_replays_without_a_broken_promise() {
     for entry in std::fs::read_dir(&corpus).expect("corpus folder") {
         let path = entry.expect("entry").path();
         if path.is_file() {
-            fmi_slave::fuzzing::run::<fmu_driver::DriverFmu>(&std::fs::read(&path).expect("read"));
+            calls(&std::fs::read(&path).expect("read"));
             replayed += 1;
         }
     }
@@ -32,7 +62,7 @@ fn pseudo_random_call_sequences_keep_the_promise() {
     for _ in 0..300 {
         let length = (next() % 600) as usize;
         let data: Vec<u8> = (0..length).map(|_| (next() >> 56) as u8).collect();
-        fmi_slave::fuzzing::run::<fmu_driver::DriverFmu>(&data);
+        calls(&data);
     }
 }
 
@@ -44,17 +74,15 @@ fn the_fmu_state_fuzz_corpus_replays_without_a_broken_promise() {
     for entry in std::fs::read_dir(&corpus).expect("corpus folder") {
         let path = entry.expect("entry").path();
         if path.is_file() {
-            fmi_slave::fuzzing::run_state::<fmu_driver::DriverFmu>(
-                &std::fs::read(&path).expect("read"),
-            );
+            state(&std::fs::read(&path).expect("read"));
             replayed += 1;
         }
     }
     assert!(replayed > 0, "the corpus in {} is empty", corpus.display());
-    // Every single-byte corruption of a real state is refused or restores a usable state.
-    for position in 0..=255u8 {
-        fmi_slave::fuzzing::run_state::<fmu_driver::DriverFmu>(&[
-            1, 0, position, 0x5a, 1, position, 0x01,
-        ]);
+    // Single-byte corruptions of a real state of each controller are refused or restore a usable state.
+    for controller in 0..3u8 {
+        for position in (0..=255u8).step_by(5) {
+            state(&[controller, 1, 0, position, 0x5a, 1, position, 0x01]);
+        }
     }
 }

@@ -143,3 +143,55 @@ def test_a_driver_sample_time_longer_than_the_communication_step_holds_the_pedal
     sample_times = t[changes] - 0.01
     on_sample = np.abs(np.round(sample_times / 0.1) * 0.1 - sample_times) < 1e-9
     assert on_sample.all(), f"pedals changed between driver samples at {t[changes][~on_sample][:5]}"
+
+
+def _loop(driver, dvr, vehicle, vvr, t0, steps, desired):
+    """Driver and vehicle at 10 ms, exchanging values each step; the pedals and speeds at every step."""
+    trace = []
+    for k in range(steps):
+        t = t0 + k * 0.01
+        speed, engine = vehicle.getReal([vvr["speed"], vvr["engine_speed"]])
+        gear = vehicle.getInteger([vvr["gear"]])[0]
+        ahead = [desired(t + 0.5 * i) for i in range(1, 11)]
+        driver.setReal([dvr["speed"], dvr["engine_speed"], dvr["desired_speed"]]
+                       + [dvr[f"desired_speed_ahead_{i}"] for i in range(1, 11)],
+                       [speed, engine, desired(t)] + ahead)
+        driver.setInteger([dvr["gear"]], [gear])
+        driver.doStep(currentCommunicationPoint=t, communicationStepSize=0.01)
+        gas, brake = driver.getReal([dvr["accelerator_pedal"], dvr["brake_pedal"]])
+        vehicle.setReal([vvr["accelerator_pedal"], vvr["brake_pedal"]], [gas, brake])
+        vehicle.doStep(currentCommunicationPoint=t, communicationStepSize=0.01)
+        trace.append((gas, brake, speed))
+    return trace
+
+
+@pytest.mark.parametrize("controller", ["pid", "mpc"])
+def test_fmu_state_of_both_fmus_restores_the_closed_loop_bit_for_bit(controller, driver_fmu, vehicle_fmu, tmp_path):
+    # fmpy's getFMUstate / setFMUstate / serializeFMUstate / deSerializeFMUstate on the driver and the vehicle
+    # together: a master that rolls back or restarts the pair gets the same run again.
+    from cosim_loop import _instantiate
+
+    def desired(t):
+        return [8.0, 16.0, 22.0, 10.0, 0.0][int(t / 30.0) % 5]
+
+    driver, dvr = _instantiate(driver_fmu, "driver", {"controller": controller}, tmp_path, 200.0)
+    vehicle, vvr = _instantiate(vehicle_fmu, "vehicle", {}, tmp_path, 200.0)
+    _loop(driver, dvr, vehicle, vvr, 0.0, 5000, desired)
+    states = (driver.getFMUstate(), vehicle.getFMUstate())
+    serialized = (driver.serializeFMUstate(states[0]), vehicle.serializeFMUstate(states[1]))
+    first = _loop(driver, dvr, vehicle, vvr, 50.0, 6000, desired)
+    assert any(brake > 0 for _, brake, _ in first), "the stretch after the save brakes"
+    driver.setFMUstate(states[0])
+    vehicle.setFMUstate(states[1])
+    assert _loop(driver, dvr, vehicle, vvr, 50.0, 6000, desired) == first
+    driver.freeFMUstate(states[0])
+    vehicle.freeFMUstate(states[1])
+
+    fresh_driver, _ = _instantiate(driver_fmu, "fresh_driver", {}, tmp_path, 200.0)
+    fresh_vehicle, _ = _instantiate(vehicle_fmu, "fresh_vehicle", {}, tmp_path, 200.0)
+    fresh_driver.setFMUstate(fresh_driver.deSerializeFMUstate(serialized[0]))
+    fresh_vehicle.setFMUstate(fresh_vehicle.deSerializeFMUstate(serialized[1]))
+    assert _loop(fresh_driver, dvr, fresh_vehicle, vvr, 50.0, 6000, desired) == first
+    for slave in (driver, vehicle, fresh_driver, fresh_vehicle):
+        slave.terminate()
+        slave.freeInstance()

@@ -1,6 +1,18 @@
-//! Random FMI call sequences with random values against the driver FMU (see fmi_slave::fuzzing).
+//! Random FMI call sequences with random values against the driver FMU (see fmi_slave::fuzzing): the first
+//! byte picks the controller (1 pid, 2 pi_ff, 3 mpc), set on every new instance, and the instances get the
+//! source tree's resources, so the MPC initializes and steps as often as the others.
 #![no_main]
 
+use fmu_driver::source_tree;
+
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    fmi_slave::fuzzing::run::<fmu_driver::DriverFmu>(data);
+    let (controller, rest) = match data.split_first() {
+        Some((first, rest)) => (i32::from(first % 3) + 1, rest),
+        None => (1, data),
+    };
+    fmi_slave::fuzzing::run_with::<fmu_driver::DriverFmu>(
+        rest,
+        Some(source_tree::RESOURCE_LOCATION),
+        &[(source_tree::CONTROLLER, controller)],
+    );
 });

@@ -1,6 +1,17 @@
-//! Random and mutated serialized FMU states against the driver FMU (see fmi_slave::fuzzing::run_state).
+//! Random and mutated serialized FMU states against the driver FMU (see fmi_slave::fuzzing::run_state): the
+//! first byte picks the controller (1 pid, 2 pi_ff, 3 mpc), the rest is the state fuzz's input.
 #![no_main]
 
+use fmu_driver::source_tree;
+
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    fmi_slave::fuzzing::run_state::<fmu_driver::DriverFmu>(data);
+    let (controller, rest) = match data.split_first() {
+        Some((first, rest)) => (i32::from(first % 3) + 1, rest),
+        None => (1, data),
+    };
+    fmi_slave::fuzzing::run_state_with::<fmu_driver::DriverFmu>(
+        rest,
+        Some(source_tree::RESOURCE_LOCATION),
+        &[(source_tree::CONTROLLER, controller)],
+    );
 });

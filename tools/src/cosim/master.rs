@@ -637,6 +637,18 @@ impl Cosimulation {
         }
         let mut messages = Vec::new();
         for instance in &instances {
+            let dropped = instance.dropped_log_records();
+            if dropped > 0 {
+                messages.push(LogRecord {
+                    instance_name: instance.name().to_string(),
+                    status: Status::Warning,
+                    category: "fmu-tools".to_string(),
+                    message: format!(
+                        "{dropped} older messages of this instance were dropped (at most {} are kept)",
+                        crate::fmu::MAX_KEPT_RECORDS
+                    ),
+                });
+            }
             messages.extend(instance.log_records());
         }
         drop(instances);

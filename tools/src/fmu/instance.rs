@@ -479,6 +479,11 @@ impl Instance {
         self.sink.take()
     }
 
+    /// Messages dropped, the oldest first, because more than [`super::MAX_KEPT_RECORDS`] were kept.
+    pub fn dropped_log_records(&self) -> usize {
+        self.sink.dropped()
+    }
+
     /// `fmi2SetDebugLogging`; an empty `categories` means all categories.
     pub fn set_debug_logging(
         &mut self,

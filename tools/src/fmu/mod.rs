@@ -22,7 +22,7 @@ use fmi_sys::fmi2::Fmi2Binding;
 use crate::model_description::{ModelDescription, ModelDescriptionError};
 
 pub use instance::{CallLogger, FmiError, Instance, InstanceOptions};
-pub use log::LogRecord;
+pub use log::{LogRecord, MAX_KEPT_RECORDS};
 
 /// The platform folder under `binaries/` and the binary's file extension on this machine.
 #[cfg(all(target_os = "linux", target_pointer_width = "64"))]
@@ -283,7 +283,7 @@ impl FmuArchive {
                 path: source.clone(),
                 source: e,
             })?;
-        let entries = safe_entries(&source, &mut zip)?;
+        let entries = safe_entries(&source, &mut zip, MAX_UNPACKED_BYTES)?;
 
         let parent = parent.as_ref();
         let directory = tempfile::Builder::new()
@@ -295,7 +295,7 @@ impl FmuArchive {
             if is_dir {
                 fs::create_dir_all(&target).map_err(|e| io_error(&target, e))?;
             } else {
-                extract_entry(&source, &mut zip, index, &target)?;
+                extract_entry(&source, &mut zip, index, &target, MAX_UNPACKED_BYTES)?;
             }
         }
 
@@ -565,13 +565,19 @@ unsafe fn c_string(p: *const std::ffi::c_char) -> String {
         .into_owned()
 }
 
-/// Checks every entry's name before anything is written; gives (index, relative path, is a folder) of the
-/// entries to extract.
+/// The most an archive may unpack to, all entries together \[bytes\]: FMUs with large resource tables stay
+/// well under it, and a zip bomb (a few kilobytes that unpack to terabytes) cannot fill the disk.
+const MAX_UNPACKED_BYTES: u64 = 4 << 30;
+
+/// Checks every entry's name and the sizes the archive declares before anything is written; gives (index,
+/// relative path, is a folder) of the entries to extract.
 fn safe_entries<R: io::Read + io::Seek>(
     source: &Path,
     zip: &mut zip::ZipArchive<R>,
+    max_unpacked_bytes: u64,
 ) -> Result<Vec<(usize, PathBuf, bool)>, FmuError> {
     let mut entries = Vec::with_capacity(zip.len());
+    let mut unpacked_bytes: u64 = 0;
     for index in 0..zip.len() {
         let entry = zip.by_index_raw(index).map_err(|e| FmuError::BadEntry {
             path: source.to_path_buf(),
@@ -601,6 +607,13 @@ fn safe_entries<R: io::Read + io::Seek>(
                 "has a name zip cannot enclose in the extraction folder",
             ));
         };
+        unpacked_bytes = unpacked_bytes.saturating_add(entry.size());
+        if unpacked_bytes > max_unpacked_bytes {
+            return Err(unsafe_entry(
+                name,
+                "takes the archive past the 4 GiB it may unpack to (a zip bomb?)",
+            ));
+        }
         entries.push((index, relative, entry.is_dir()));
     }
     Ok(entries)
@@ -619,11 +632,14 @@ fn name_problem(name: &str) -> Option<&'static str> {
     }
 }
 
+/// Writes entry `index` to `target`; refuses an entry that unpacks to more than it declares (or than
+/// `max_bytes`), whose header would then have hidden its size from [`safe_entries`].
 fn extract_entry<R: io::Read + io::Seek>(
     source: &Path,
     zip: &mut zip::ZipArchive<R>,
     index: usize,
     target: &Path,
+    max_bytes: u64,
 ) -> Result<(), FmuError> {
     let mut entry = zip.by_index(index).map_err(|e| FmuError::BadEntry {
         path: source.to_path_buf(),
@@ -639,7 +655,23 @@ fn extract_entry<R: io::Read + io::Seek>(
         .create_new(true)
         .open(target)
         .map_err(|e| io_error(target, e))?;
-    io::copy(&mut entry, &mut file).map_err(|e| io_error(target, e))?;
+    let declared_bytes = entry.size().min(max_bytes);
+    let name = entry
+        .name()
+        .map(|n| n.into_owned())
+        .unwrap_or_else(|_| format!("#{index}"));
+    let written = io::copy(
+        &mut io::Read::take(&mut entry, declared_bytes + 1),
+        &mut file,
+    )
+    .map_err(|e| io_error(target, e))?;
+    if written > declared_bytes {
+        return Err(FmuError::UnsafeEntry {
+            path: source.to_path_buf(),
+            entry: name,
+            reason: "unpacks to more bytes than its header declares",
+        });
+    }
     Ok(())
 }
 
@@ -778,6 +810,55 @@ mod tests {
         );
         assert_eq!(name_problem("resources/a..b/c"), None);
         assert_eq!(name_problem("binaries/linux64/M.so"), None);
+    }
+
+    /// A zip in memory with one entry of `bytes` zeros (a few kilobytes compressed).
+    fn zip_of_zeros(bytes: usize) -> zip::ZipArchive<io::Cursor<Vec<u8>>> {
+        use std::io::Write;
+        let mut writer = zip::ZipWriter::new(io::Cursor::new(Vec::new()));
+        let options = zip::write::SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated);
+        writer.start_file("resources/zeros.bin", options).unwrap();
+        writer.write_all(&vec![0u8; bytes]).unwrap();
+        let bytes = writer.finish().unwrap().into_inner();
+        assert!(
+            bytes.len() < 10_000,
+            "the test zip is small: {} bytes",
+            bytes.len()
+        );
+        zip::ZipArchive::new(io::Cursor::new(bytes)).unwrap()
+    }
+
+    #[test]
+    fn an_archive_that_unpacks_past_the_limit_is_refused_before_anything_is_written() {
+        let mut zip = zip_of_zeros(1 << 20);
+        let error = safe_entries(Path::new("bomb.fmu"), &mut zip, 1 << 19).unwrap_err();
+        let text = error.to_string();
+        assert!(
+            text.contains("bomb.fmu")
+                && text.contains("resources/zeros.bin")
+                && text.contains("zip bomb"),
+            "{text}"
+        );
+        assert_eq!(
+            safe_entries(Path::new("fine.fmu"), &mut zip, 1 << 20)
+                .unwrap()
+                .len(),
+            1
+        );
+    }
+
+    #[test]
+    fn an_entry_is_written_only_up_to_the_limit() {
+        let mut zip = zip_of_zeros(1 << 20);
+        let folder = tempfile::tempdir().unwrap();
+        let target = folder.path().join("zeros.bin");
+        let error = extract_entry(Path::new("bomb.fmu"), &mut zip, 0, &target, 1000).unwrap_err();
+        assert!(error.to_string().contains("more bytes than"), "{error}");
+        assert!(fs::metadata(&target).unwrap().len() <= 1001);
+        let target = folder.path().join("whole.bin");
+        extract_entry(Path::new("fine.fmu"), &mut zip, 0, &target, 1 << 20).unwrap();
+        assert_eq!(fs::metadata(&target).unwrap().len(), 1 << 20);
     }
 
     #[test]

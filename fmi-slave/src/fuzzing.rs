@@ -66,6 +66,64 @@ fn check(status: sys::fmi2Status, what: &str) {
     );
 }
 
+/// Sets each (value reference, value) of `integers` on `c`, as a configuration that must be accepted.
+///
+/// # Safety
+/// `c` must be a live instance of `M`.
+unsafe fn set_integers<M: SlaveModel>(c: sys::fmi2Component, integers: &[(u32, i32)]) {
+    for (value_reference, value) in integers {
+        // SAFETY: a live instance (the caller's promise), one value reference and one value.
+        let status = unsafe { api::set_integer::<M>(c, value_reference, 1, value) };
+        assert_eq!(status, OK, "setting integer {value_reference} to {value}");
+    }
+}
+
+/// Runs `body` on every file in `folder` (a fuzz target's corpus), for replaying it as a regression test on
+/// the stable toolchain; gives how many were replayed.
+///
+/// # Panics
+/// When the folder cannot be read or holds no file, or when `body` panics.
+pub fn replay_corpus(folder: &std::path::Path, body: impl Fn(&[u8])) -> usize {
+    let entries = match std::fs::read_dir(folder) {
+        Ok(entries) => entries,
+        Err(e) => panic!("the corpus folder {}: {e}", folder.display()),
+    };
+    let mut replayed = 0;
+    for entry in entries {
+        let path = match entry {
+            Ok(entry) => entry.path(),
+            Err(e) => panic!("the corpus folder {}: {e}", folder.display()),
+        };
+        if path.is_file() {
+            match std::fs::read(&path) {
+                Ok(data) => body(&data),
+                Err(e) => panic!("{}: {e}", path.display()),
+            }
+            replayed += 1;
+        }
+    }
+    assert!(replayed > 0, "the corpus in {} is empty", folder.display());
+    replayed
+}
+
+/// `count` pseudo-random inputs of up to `max_len` bytes, always the same (xorshift64*, fixed seed), so that a
+/// failure reproduces.
+pub fn pseudo_random_inputs(count: usize, max_len: usize) -> Vec<Vec<u8>> {
+    let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut next = || {
+        state ^= state >> 12;
+        state ^= state << 25;
+        state ^= state >> 27;
+        state.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    };
+    (0..count)
+        .map(|_| {
+            let length = (next() % max_len.max(1) as u64) as usize;
+            (0..length).map(|_| (next() >> 56) as u8).collect()
+        })
+        .collect()
+}
+
 /// Runs the call sequence the bytes describe on fresh instances of `M` and checks the layer's promise.
 ///
 /// # Panics
@@ -86,14 +144,6 @@ pub fn run_with<M: SlaveModel>(
     resource_location: Option<&CStr>,
     integers: &[(u32, i32)],
 ) {
-    // SAFETY (for the closure's calls): `c` is a live instance, one value reference and one value each.
-    let configure = |c: sys::fmi2Component| {
-        for (value_reference, value) in integers {
-            // SAFETY: see above.
-            let status = unsafe { api::set_integer::<M>(c, value_reference, 1, value) };
-            assert_eq!(status, OK, "setting integer {value_reference} to {value}");
-        }
-    };
     let resources = resource_location.map_or(ptr::null(), CStr::as_ptr);
     let mut bytes = Bytes { data };
     let variables = M::variables();
@@ -121,7 +171,8 @@ pub fn run_with<M: SlaveModel>(
         )
     };
     assert!(!c.is_null(), "instantiate with the right GUID");
-    configure(c);
+    // SAFETY: a live instance.
+    unsafe { set_integers::<M>(c, integers) };
     let mut time_s = 0.0;
     let mut steps = 0;
     while !bytes.is_empty() && steps < 2000 {
@@ -298,7 +349,7 @@ pub fn run_with<M: SlaveModel>(
                         i32::from(bytes.byte() % 2),
                     );
                     assert!(!c.is_null(), "instantiate again");
-                    configure(c);
+                    set_integers::<M>(c, integers);
                     time_s = 0.0;
                     OK
                 }
@@ -369,13 +420,7 @@ pub fn run_state_with<M: SlaveModel>(
             0,
         );
         assert!(!c.is_null());
-        for (value_reference, value) in integers {
-            assert_eq!(
-                api::set_integer::<M>(c, value_reference, 1, value),
-                OK,
-                "setting integer {value_reference} to {value}"
-            );
-        }
+        set_integers::<M>(c, integers);
         // The configuration must initialize and run: a state fuzz of a model that never started tests nothing.
         assert_eq!(
             api::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0),

@@ -8,7 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use driver_model::{
-    ActivePedal, ControllerKind, Driver, DriverInputs, DriverOutputs, DriverSettings, DriverState,
+    ActivePedal, ControllerKind, Driver, DriverInputs, DriverSettings, DriverState,
     IdentifiedModel, SettingsError, PREVIEW_POINTS,
 };
 use fmi_slave::{
@@ -41,6 +41,16 @@ pub mod source_tree {
 
     /// Value reference of the `controller` parameter (1 pid, 2 pi_ff, 3 mpc).
     pub const CONTROLLER: u32 = 100;
+
+    /// How the driver's fuzz targets read their input: the first byte picks the controller (1 pid, 2 pi_ff,
+    /// 3 mpc), to set on each instance; the rest is the fuzz input proper.
+    pub fn controller_from_first_byte(data: &[u8]) -> ([(u32, i32); 1], &[u8]) {
+        let (controller, rest) = match data.split_first() {
+            Some((first, rest)) => (i32::from(first % 3) + 1, rest),
+            None => (1, data),
+        };
+        ([(CONTROLLER, controller)], rest)
+    }
 }
 
 /// The driver FMU's model: the settings as the master set them, the current inputs, and the driver built
@@ -54,7 +64,6 @@ pub struct DriverFmu {
     driver: Driver,
     /// The MPC's prediction model the driver was built with (kept for the FMU state: the file may change).
     prediction_model: Option<IdentifiedModel>,
-    outputs: DriverOutputs,
     /// Whether this episode's MPC fallback has been warned about.
     fallback_warned: bool,
 }
@@ -205,12 +214,12 @@ static VARIABLES: &[Variable<DriverFmu>] = &[
         real_input(|m| m.inputs.engine_speed_rpm, |m, v| m.inputs.engine_speed_rpm = v, 0.0, "rpm"),
         "Engine speed [rpm] (the PI + feed-forward and the gas gain scheduling read the total ratio from it)"),
     // Outputs.
-    variable!("accelerator_pedal", 30, Output, Continuous, pedal_output(|m| m.outputs.accelerator_pedal_pct),
+    variable!("accelerator_pedal", 30, Output, Continuous, pedal_output(|m| m.driver.outputs().accelerator_pedal_pct),
         "Accelerator pedal position [%], 0-100; never above 0 while the brake is"),
-    variable!("brake_pedal", 31, Output, Continuous, pedal_output(|m| m.outputs.brake_pedal_pct),
+    variable!("brake_pedal", 31, Output, Continuous, pedal_output(|m| m.driver.outputs().brake_pedal_pct),
         "Brake pedal position [%], 0-100; never above 0 while the accelerator is"),
     variable!("active_pedal", 32, Output, Discrete,
-        Accessor::Enumeration { get: |m| m.outputs.active_pedal as i32, set: None, start: None, declared_type: &ACTIVE_PEDAL_TYPE },
+        Accessor::Enumeration { get: |m| m.driver.outputs().active_pedal as i32, set: None, start: None, declared_type: &ACTIVE_PEDAL_TYPE },
         "Which pedal the foot is on, or moving between them"),
     // Parameters.
     variable!("controller", 100, Parameter, Fixed,
@@ -513,7 +522,6 @@ impl SlaveModel for DriverFmu {
         let settings = DriverSettings::DEFAULT;
         let driver = Driver::new(settings.clone())
             .map_err(|e| format!("the default settings are invalid: {}", describe(&e)))?;
-        let outputs = driver.outputs();
         Ok(DriverFmu {
             settings,
             model_file: String::new(),
@@ -528,7 +536,6 @@ impl SlaveModel for DriverFmu {
             },
             driver,
             prediction_model: None,
-            outputs,
         })
     }
 
@@ -543,7 +550,6 @@ impl SlaveModel for DriverFmu {
         self.driver = build_driver(self.settings.clone(), prediction_model.as_ref())
             .map_err(|e| describe(&e))?;
         self.prediction_model = prediction_model;
-        self.outputs = self.driver.outputs();
         self.fallback_warned = false;
         Ok(())
     }
@@ -596,7 +602,6 @@ impl SlaveModel for DriverFmu {
         self.settings = state.settings;
         self.model_file = state.model_file;
         self.inputs = state.inputs;
-        self.outputs = driver.outputs();
         self.driver = driver;
         self.prediction_model = prediction_model;
         self.fallback_warned = state.fallback_warned;
@@ -604,10 +609,10 @@ impl SlaveModel for DriverFmu {
     }
 
     fn step(&mut self, log: &Log<'_>) -> Result<(), StepError> {
-        let before = self.outputs.active_pedal;
-        self.outputs = self.driver.sample(&self.inputs);
-        if self.outputs.active_pedal != before {
-            let after = self.outputs.active_pedal;
+        let before = self.driver.outputs().active_pedal;
+        let outputs = self.driver.sample(&self.inputs);
+        if outputs.active_pedal != before {
+            let after = outputs.active_pedal;
             log.event(|| format!("foot: {before:?} -> {after:?}"));
         }
         if let Some(stats) = self.driver.mpc_stats() {
@@ -622,10 +627,7 @@ impl SlaveModel for DriverFmu {
                 });
             }
         }
-        let pedals = [
-            self.outputs.accelerator_pedal_pct,
-            self.outputs.brake_pedal_pct,
-        ];
+        let pedals = [outputs.accelerator_pedal_pct, outputs.brake_pedal_pct];
         if pedals
             .iter()
             .any(|p| !p.is_finite() || !(0.0..=100.0).contains(p))

@@ -1,60 +1,35 @@
-//! Replays the fuzz corpus (tests/fuzz/corpus/fmi_calls_vehicle) and a fixed set of pseudo-random call sequences
-//! through the FMI call interpreter on the stable toolchain: every finding of the libFuzzer target stays a
-//! regression test (see tests/fuzz/README.md).
+//! Replays the fuzz corpora (tests/fuzz/corpus/fmi_calls_vehicle, fmu_state_vehicle) and a fixed set of
+//! pseudo-random call sequences through the fuzz targets' bodies on the stable toolchain: every finding of the
+//! libFuzzer targets stays a regression test (see tests/fuzz/README.md).
 
 use std::path::Path;
 
+use fmi_slave::fuzzing::{pseudo_random_inputs, replay_corpus, run, run_state};
+use fmu_vehicle::Vehicle;
+
+fn corpus(target: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../tests/fuzz/corpus")
+        .join(target)
+}
+
 #[test]
 fn the_fuzz_corpus_replays_without_a_broken_promise() {
-    let corpus =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fuzz/corpus/fmi_calls_vehicle");
-    let mut replayed = 0;
-    for entry in std::fs::read_dir(&corpus).expect("corpus folder") {
-        let path = entry.expect("entry").path();
-        if path.is_file() {
-            fmi_slave::fuzzing::run::<fmu_vehicle::Vehicle>(&std::fs::read(&path).expect("read"));
-            replayed += 1;
-        }
-    }
-    assert!(replayed > 0, "the corpus in {} is empty", corpus.display());
+    replay_corpus(&corpus("fmi_calls_vehicle"), run::<Vehicle>);
 }
 
 #[test]
 fn pseudo_random_call_sequences_keep_the_promise() {
-    // xorshift64*: deterministic, so a failure reproduces; 300 sequences of up to 600 bytes.
-    let mut state = 0x9E37_79B9_7F4A_7C15_u64;
-    let mut next = || {
-        state ^= state >> 12;
-        state ^= state << 25;
-        state ^= state >> 27;
-        state.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    };
-    for _ in 0..300 {
-        let length = (next() % 600) as usize;
-        let data: Vec<u8> = (0..length).map(|_| (next() >> 56) as u8).collect();
-        fmi_slave::fuzzing::run::<fmu_vehicle::Vehicle>(&data);
+    for data in pseudo_random_inputs(300, 600) {
+        run::<Vehicle>(&data);
     }
 }
 
 #[test]
 fn the_fmu_state_fuzz_corpus_replays_without_a_broken_promise() {
-    let corpus =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/fuzz/corpus/fmu_state_vehicle");
-    let mut replayed = 0;
-    for entry in std::fs::read_dir(&corpus).expect("corpus folder") {
-        let path = entry.expect("entry").path();
-        if path.is_file() {
-            fmi_slave::fuzzing::run_state::<fmu_vehicle::Vehicle>(
-                &std::fs::read(&path).expect("read"),
-            );
-            replayed += 1;
-        }
-    }
-    assert!(replayed > 0, "the corpus in {} is empty", corpus.display());
+    replay_corpus(&corpus("fmu_state_vehicle"), run_state::<Vehicle>);
     // Every single-byte corruption of a real state is refused or restores a usable state.
     for position in 0..=255u8 {
-        fmi_slave::fuzzing::run_state::<fmu_vehicle::Vehicle>(&[
-            1, 0, position, 0x5a, 1, position, 0x01,
-        ]);
+        run_state::<Vehicle>(&[1, 0, position, 0x5a, 1, position, 0x01]);
     }
 }

@@ -237,9 +237,9 @@ fn closed_loop(
     steps: usize,
 ) -> Vec<u64> {
     let mut trace = Vec::with_capacity(3 * steps);
-    let mut t = from_s;
     let desired = |t: f64| [8.0, 16.0, 22.0, 10.0, 0.0][((t / 30.0) as usize) % 5];
-    for _ in 0..steps {
+    for k in 0..steps {
+        let t = from_s + k as f64 * 0.01;
         let speed = vehicle.get_real_by_name("speed").expect("speed");
         let gear = vehicle.get_integer_by_name("gear").expect("gear");
         let engine = vehicle
@@ -270,7 +270,6 @@ fn closed_loop(
             .expect("brake in");
         vehicle.do_step(t, 0.01, true).expect("vehicle step");
         trace.extend([gas.to_bits(), brake.to_bits(), speed.to_bits()]);
-        t = from_s + (trace.len() / 3) as f64 * 0.01;
     }
     trace
 }

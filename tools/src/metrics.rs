@@ -645,7 +645,10 @@ impl Metrics {
                     }
                 });
 
-        let (j2951, rmsse_mps) = j2951_ratings(trace, settings);
+        // The J2951 10 Hz processed traces, for the ratings and the figures outside full accelerator.
+        let target_mps = j2951_speeds(&trace.time_s, &trace.desired_speed_mps);
+        let driven_mps = j2951_speeds(&trace.time_s, &trace.speed_mps);
+        let (j2951, rmsse_mps) = j2951_ratings(&target_mps, &driven_mps, settings);
         let per_km = |count: usize| (distance_km > 1e-6).then(|| count as f64 / distance_km);
 
         Ok(Metrics {
@@ -658,7 +661,12 @@ impl Metrics {
             max_abs_error_at_s: trace.time_s[max_index],
             band: band_violations(trace, settings),
             j2951,
-            outside_full_accelerator: outside_full_accelerator(trace, settings),
+            outside_full_accelerator: outside_full_accelerator(
+                trace,
+                &target_mps,
+                &driven_mps,
+                settings,
+            ),
             steps: step_responses(trace, settings),
             pedals: pedal_metrics(trace, settings, per_km),
             gear_changes: trace
@@ -757,18 +765,15 @@ fn band_violations(trace: &Trace, settings: &MetricSettings) -> BandViolations {
 }
 
 /// The J2951 ratings and the RMSSE on the processed 10 Hz traces \[m/s\].
-fn j2951_ratings(trace: &Trace, settings: &MetricSettings) -> (J2951Ratings, f64) {
-    let target_mps = j2951_speeds(&trace.time_s, &trace.desired_speed_mps);
-    let driven_mps = j2951_speeds(&trace.time_s, &trace.speed_mps);
-    let mean_square = target_mps
-        .iter()
-        .zip(&driven_mps)
-        .map(|(target, driven)| (driven - target).powi(2))
-        .sum::<f64>()
-        / target_mps.len().max(1) as f64;
-
-    let target = j2951_totals(&target_mps, settings);
-    let driven = j2951_totals(&driven_mps, settings);
+fn j2951_ratings(
+    target_mps: &[f64],
+    driven_mps: &[f64],
+    settings: &MetricSettings,
+) -> (J2951Ratings, f64) {
+    let everywhere = |_: usize| true;
+    let mean_square = mean_square_error(target_mps, driven_mps, everywhere);
+    let target = j2951_totals(target_mps, settings, everywhere);
+    let driven = j2951_totals(driven_mps, settings, everywhere);
     let er_pct = rating_pct(driven.cycle_energy_j, target.cycle_energy_j);
     let dr_pct = rating_pct(driven.distance_m, target.distance_m);
     let eer_pct = match (er_pct, dr_pct) {
@@ -843,10 +848,11 @@ fn resampled_10hz(time_s: &[f64], values: &[f64]) -> Vec<f64> {
 
 fn outside_full_accelerator(
     trace: &Trace,
+    target_mps: &[f64],
+    driven_mps: &[f64],
     settings: &MetricSettings,
 ) -> Option<OutsideFullAccelerator> {
-    let accelerator_pct = resampled_10hz(&trace.time_s, &trace.accelerator_pct);
-    let at_full: Vec<bool> = accelerator_pct
+    let at_full: Vec<bool> = resampled_10hz(&trace.time_s, &trace.accelerator_pct)
         .iter()
         .map(|pct| *pct >= settings.full_accelerator_pct)
         .collect();
@@ -854,38 +860,31 @@ fn outside_full_accelerator(
     if full_points == 0 {
         return None;
     }
-    let target_mps = j2951_speeds(&trace.time_s, &trace.desired_speed_mps);
-    let driven_mps = j2951_speeds(&trace.time_s, &trace.speed_mps);
-    let outside = || (0..at_full.len()).filter(|i| !at_full[*i]);
-    let count = outside().count();
-    let mean_square = outside()
-        .map(|i| (driven_mps[i] - target_mps[i]).powi(2))
-        .sum::<f64>()
-        / count.max(1) as f64;
-    let target_work = inertial_work_per_point(&target_mps, settings);
-    let driven_work = inertial_work_per_point(&driven_mps, settings);
-    let sum = |work: &[f64]| outside().map(|i| work[i]).sum::<f64>();
+    let outside = |i: usize| !at_full[i];
+    let target = j2951_totals(target_mps, settings, outside);
+    let driven = j2951_totals(driven_mps, settings, outside);
     Some(OutsideFullAccelerator {
         full_accelerator_s: full_points as f64 * J2951_PERIOD_S,
-        rmsse_kmh: mean_square.sqrt() * KMH_PER_MPS,
-        iwr_pct: rating_pct(sum(&driven_work), sum(&target_work)),
+        rmsse_kmh: mean_square_error(target_mps, driven_mps, outside).sqrt() * KMH_PER_MPS,
+        iwr_pct: rating_pct(driven.inertial_work_j, target.inertial_work_j),
     })
 }
 
-/// Each 10 Hz point's positive inertial work, as [`j2951_totals`] sums it \[J\].
-fn inertial_work_per_point(speed_mps: &[f64], settings: &MetricSettings) -> Vec<f64> {
-    let effective_mass_kg = J2951_EFFECTIVE_MASS_FACTOR * settings.vehicle_mass_kg;
-    let n = speed_mps.len();
-    (0..n)
-        .map(|i| {
-            let acceleration_mps2 = if i > 0 && i + 1 < n {
-                (speed_mps[i + 1] - speed_mps[i - 1]) / (2.0 * J2951_PERIOD_S)
-            } else {
-                0.0
-            };
-            (effective_mass_kg * acceleration_mps2).max(0.0) * speed_mps[i] * J2951_PERIOD_S
-        })
-        .collect()
+/// Mean of (driven - target)² over the 10 Hz points `include` keeps (0 when it keeps none) \[m²/s²\].
+fn mean_square_error(
+    target_mps: &[f64],
+    driven_mps: &[f64],
+    include: impl Fn(usize) -> bool,
+) -> f64 {
+    let (sum, count) = target_mps
+        .iter()
+        .zip(driven_mps)
+        .enumerate()
+        .filter(|(i, _)| include(*i))
+        .fold((0.0, 0usize), |(sum, count), (_, (target, driven))| {
+            (sum + (driven - target).powi(2), count + 1)
+        });
+    sum / count.max(1) as f64
 }
 
 /// `output[i]` = mean of `input[i - r ..= i + r]`, with `r` shrunk near the ends so the window stays centred.
@@ -898,14 +897,19 @@ fn centred_moving_average(input: &[f64], output: &mut [f64], half_width: usize) 
     }
 }
 
-/// J2951 steps 2 to 4 on a processed 10 Hz trace.
-fn j2951_totals(speed_mps: &[f64], settings: &MetricSettings) -> J2951Totals {
+/// J2951 steps 2 to 4 on a processed 10 Hz trace, summed over the points `include` keeps (each point's
+/// acceleration still from its neighbours).
+fn j2951_totals(
+    speed_mps: &[f64],
+    settings: &MetricSettings,
+    include: impl Fn(usize) -> bool,
+) -> J2951Totals {
     let f0_n = settings.vehicle_mass_kg * GRAVITY_MPS2 * settings.rolling_resistance;
     let f2_n_per_mps2 = 0.5 * settings.air_density_kg_m3 * settings.drag_area_m2;
     let effective_mass_kg = J2951_EFFECTIVE_MASS_FACTOR * settings.vehicle_mass_kg;
     let n = speed_mps.len();
     let mut totals = J2951Totals::default();
-    for (i, &speed) in speed_mps.iter().enumerate() {
+    for (i, &speed) in speed_mps.iter().enumerate().filter(|(i, _)| include(*i)) {
         let acceleration_mps2 = if i > 0 && i + 1 < n {
             (speed_mps[i + 1] - speed_mps[i - 1]) / (2.0 * J2951_PERIOD_S)
         } else {

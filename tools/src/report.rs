@@ -309,35 +309,13 @@ pub fn plot_run(trace: &Trace, title: &str, options: &PlotOptions, path: &Path) 
         }
     }
 
-    // Pedals.
-    {
-        let mut chart = ChartBuilder::on(&panels[1])
-            .margin(10)
-            .x_label_area_size(label_area(options.text, 30))
-            .y_label_area_size(label_area(options.text, 60))
-            .build_cartesian_2d(t0..t1, 0.0..105.0)?;
-        mesh(&mut chart, options.text, "", "pedal [%]")?;
-        let gas_colour = RGBColor(0, 150, 0);
-        let series = chart.draw_series(LineSeries::new(
-            (0..n).map(|i| (trace.time_s[i], trace.accelerator_pct[i])),
-            gas_colour.stroke_width(1),
-        ))?;
-        if options.text {
-            series
-                .label("accelerator pedal")
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], gas_colour));
-        }
-        let series = chart.draw_series(LineSeries::new(
-            (0..n).map(|i| (trace.time_s[i], trace.brake_pct[i])),
-            RED.stroke_width(1),
-        ))?;
-        if options.text {
-            series
-                .label("brake pedal")
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-        }
-    }
+    let pedals = PedalPanel {
+        x_label_px: 30,
+        x_desc: "",
+        y_desc: "pedal [%]",
+        labels: ["accelerator pedal", "brake pedal"],
+    };
+    pedals.draw(&panels[1], trace, 0..n, t0..t1, options.text)?;
 
     // Gear, as steps.
     {
@@ -490,42 +468,82 @@ pub fn plot_comparison(
 
     for (k, (label, trace)) in runs.iter().enumerate() {
         let last = k + 1 == runs.len();
-        let mut chart = ChartBuilder::on(&panels[k + 1])
-            .margin(10)
-            .x_label_area_size(label_area(options.text, if last { 40 } else { 30 }))
-            .y_label_area_size(label_area(options.text, 60))
-            .build_cartesian_2d(t0..t1, 0.0..105.0)?;
-        mesh(
-            &mut chart,
+        let (y_desc, accelerator, brake) = (
+            format!("{label} [%]"),
+            format!("{label}: accelerator"),
+            format!("{label}: brake"),
+        );
+        let pedals = PedalPanel {
+            x_label_px: if last { 40 } else { 30 },
+            x_desc: if last { "time [s]" } else { "" },
+            y_desc: &y_desc,
+            labels: [&accelerator, &brake],
+        };
+        pedals.draw(
+            &panels[k + 1],
+            trace,
+            window(trace, from_s, to_s),
+            t0..t1,
             options.text,
-            if last { "time [s]" } else { "" },
-            &format!("{label} [%]"),
         )?;
-        let r = window(trace, from_s, to_s);
-        let gas_colour = RGBColor(0, 150, 0);
-        let series = chart.draw_series(LineSeries::new(
-            r.clone()
-                .map(|i| (trace.time_s[i], trace.accelerator_pct[i])),
-            gas_colour.stroke_width(1),
-        ))?;
-        if options.text {
-            series
-                .label(format!("{label}: accelerator"))
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], gas_colour));
-        }
-        let series = chart.draw_series(LineSeries::new(
-            r.map(|i| (trace.time_s[i], trace.brake_pct[i])),
-            RED.stroke_width(1),
-        ))?;
-        if options.text {
-            series
-                .label(format!("{label}: brake"))
-                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
-            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
-        }
     }
     root.present()?;
     Ok(())
+}
+
+/// A panel with a run's accelerator and brake pedal over time (the run plot's and the comparison's).
+struct PedalPanel<'a> {
+    /// Height of the time axis labels [px] (when there is text).
+    x_label_px: u32,
+    x_desc: &'a str,
+    y_desc: &'a str,
+    /// Legend labels of the accelerator and the brake.
+    labels: [&'a str; 2],
+}
+
+impl PedalPanel<'_> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        panel: &DrawingArea<DB, plotters::coord::Shift>,
+        trace: &Trace,
+        samples: std::ops::Range<usize>,
+        time_s: std::ops::Range<f64>,
+        text: bool,
+    ) -> PlotResult
+    where
+        DB::ErrorType: 'static,
+    {
+        let label_area = |size: u32| if text { size } else { 0 };
+        let mut chart = ChartBuilder::on(panel)
+            .margin(10)
+            .x_label_area_size(label_area(self.x_label_px))
+            .y_label_area_size(label_area(60))
+            .build_cartesian_2d(time_s, 0.0..105.0)?;
+        mesh(&mut chart, text, self.x_desc, self.y_desc)?;
+        let gas_colour = RGBColor(0, 150, 0);
+        let series = chart.draw_series(LineSeries::new(
+            samples
+                .clone()
+                .map(|i| (trace.time_s[i], trace.accelerator_pct[i])),
+            gas_colour.stroke_width(1),
+        ))?;
+        if text {
+            series
+                .label(self.labels[0])
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], gas_colour));
+        }
+        let series = chart.draw_series(LineSeries::new(
+            samples.map(|i| (trace.time_s[i], trace.brake_pct[i])),
+            RED.stroke_width(1),
+        ))?;
+        if text {
+            series
+                .label(self.labels[1])
+                .legend(|(x, y)| PathElement::new([(x, y), (x + 20, y)], RED));
+            legend(&mut chart, SeriesLabelPosition::UpperRight)?;
+        }
+        Ok(())
+    }
 }
 
 type Coordinates =

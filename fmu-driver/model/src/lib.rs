@@ -287,13 +287,11 @@ impl Driver {
                 "the state's pedals {pedals:?} are not within 0-100 %"
             ));
         }
-        // Everything is checked on copies and assigned at the end.
+        // Whatever can be refused is restored into copies, all assigned at the end.
         let mut delay = self.delay.clone();
         delay.restore(&state.delay)?;
         let mut stage = self.stage.clone();
         stage.restore_motion(&state.stage)?;
-        let mut gear_stimuli = self.gear_stimuli.clone();
-        gear_stimuli.restore(&state.gear_stimuli);
         match (&mut self.controller, &state.controller) {
             (Controller::Pid(pid), ControllerState::Pid(saved)) => *pid = saved.clone(),
             (Controller::PiFeedForward(pi_ff), ControllerState::PiFeedForward(saved)) => {
@@ -310,7 +308,7 @@ impl Driver {
         }
         self.delay = delay;
         self.newest = state.newest;
-        self.gear_stimuli = gear_stimuli;
+        self.gear_stimuli.restore(&state.gear_stimuli);
         self.stage = stage;
         self.outputs = state.outputs;
         Ok(())

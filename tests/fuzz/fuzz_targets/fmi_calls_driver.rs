@@ -6,13 +6,10 @@
 use fmu_driver::source_tree;
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
-    let (controller, rest) = match data.split_first() {
-        Some((first, rest)) => (i32::from(first % 3) + 1, rest),
-        None => (1, data),
-    };
+    let (controller, rest) = source_tree::controller_from_first_byte(data);
     fmi_slave::fuzzing::run_with::<fmu_driver::DriverFmu>(
         rest,
         Some(source_tree::RESOURCE_LOCATION),
-        &[(source_tree::CONTROLLER, controller)],
+        &controller,
     );
 });

@@ -48,7 +48,7 @@ use crate::settings::{DriverSettings, SettingsError};
 
 use model::{GearPhase, PredictionModel};
 use observer::{Observer, ObserverNoise, ObserverState};
-use qp::{known_failure, upper_index, PedalBounds, PedalQp, QpOutcome};
+use qp::{upper_index, PedalBounds, PedalQp, QpOutcome};
 
 /// Upper bound of a move that must stay off [fraction]: a hair above 0 keeps the program's interior non-empty.
 const OFF: f64 = 1e-7;
@@ -58,7 +58,7 @@ const NEGLIGIBLE: f64 = 1e-4;
 const LIFTING_OFF_PCT: f64 = 0.5;
 
 /// What the MPC has done in this episode (since construction or reset).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub struct MpcStats {
     /// Driver samples planned by the MPC.
     pub samples: u64,
@@ -67,7 +67,8 @@ pub struct MpcStats {
     /// Samples on which the pedal switched by the programs' choice.
     pub pedal_switches: u64,
     /// The first failure's Clarabel status (or "non-finite solution").
-    pub first_failure: Option<&'static str>,
+    #[serde(with = "qp::failure_name")]
+    pub first_failure: qp::FailureName,
     /// Programs solved.
     pub programs_solved: u64,
     /// Clarabel's interior-point iterations over all programs.
@@ -188,10 +189,8 @@ pub struct MpcState {
     engaged_once: bool,
     neutral_samples: usize,
     engaged_samples: usize,
-    /// Per program: its failure (None: solved), cost and request [%].
-    plan: [(Option<String>, f64, f64); 2],
-    /// [`MpcStats`] with the failure as its name.
-    stats: (u64, u64, u64, Option<String>, u64, u64),
+    plan: [Plan; 2],
+    stats: MpcStats,
 }
 
 /// One observer of the bank: the filter, the tick of its estimate and the gear its state is scaled for.
@@ -227,7 +226,7 @@ impl Forecast {
 }
 
 /// One program's result for the sample.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 struct Plan {
     outcome: QpOutcome,
     /// Total cost (objective + the part that does not depend on the moves).
@@ -424,11 +423,6 @@ impl MpcDriver {
 
     /// The dynamic state, to restore with [`Self::restore`] into an MPC built alike.
     pub fn snapshot(&self) -> MpcState {
-        let outcome_name = |outcome: QpOutcome| match outcome {
-            QpOutcome::Solved => None,
-            QpOutcome::Failed(name) => Some(name.to_string()),
-        };
-        let stats = self.stats;
         MpcState {
             bank: self
                 .bank
@@ -448,23 +442,14 @@ impl MpcDriver {
             engaged_once: self.engaged_once,
             neutral_samples: self.neutral_samples,
             engaged_samples: self.engaged_samples,
-            plan: self
-                .plan
-                .map(|p| (outcome_name(p.outcome), p.cost, p.request_pct)),
-            stats: (
-                stats.samples,
-                stats.fallback_samples,
-                stats.pedal_switches,
-                stats.first_failure.map(str::to_string),
-                stats.programs_solved,
-                stats.iterations,
-            ),
+            plan: self.plan,
+            stats: self.stats,
         }
     }
 
     /// Takes a state from [`Self::snapshot`] of an MPC built with the same settings and model; refuses one of
-    /// another shape (bank, history lengths, gears the model does not have, an unknown solver status), and
-    /// then changes nothing.
+    /// another shape (bank, history lengths, gears the model does not have), and then changes nothing. (A
+    /// solver status no solve gives is refused when the state is decoded.)
     pub fn restore(&mut self, state: &MpcState) -> Result<(), String> {
         if state.bank.len() != self.bank.len()
             || state.applied.len() != self.applied.len()
@@ -502,32 +487,7 @@ impl MpcDriver {
         {
             return Err("the MPC state holds a pedal outside 0-100 %".to_string());
         }
-        let failure = |name: &Option<String>| -> Result<QpOutcome, String> {
-            match name {
-                None => Ok(QpOutcome::Solved),
-                Some(name) => known_failure(name).map(QpOutcome::Failed).ok_or_else(|| {
-                    format!("the MPC state names an unknown solver status {name:?}")
-                }),
-            }
-        };
-        let plan = [
-            Plan {
-                outcome: failure(&state.plan[0].0)?,
-                cost: state.plan[0].1,
-                request_pct: state.plan[0].2,
-            },
-            Plan {
-                outcome: failure(&state.plan[1].0)?,
-                cost: state.plan[1].1,
-                request_pct: state.plan[1].2,
-            },
-        ];
-        let first_failure = match failure(&state.stats.3)? {
-            QpOutcome::Solved => None,
-            QpOutcome::Failed(name) => Some(name),
-        };
-        // The filters last: a filter that refuses its state leaves the ones before it restored, so check all
-        // on copies first.
+        // A filter that refuses its state would leave the ones before it restored: restore them into a copy.
         let mut bank = self.bank.clone();
         for (observer, (filter, tick, gear)) in bank.iter_mut().zip(&state.bank) {
             observer.filter.restore(filter)?;
@@ -548,15 +508,8 @@ impl MpcDriver {
         self.engaged_once = state.engaged_once;
         self.neutral_samples = state.neutral_samples;
         self.engaged_samples = state.engaged_samples;
-        self.plan = plan;
-        self.stats = MpcStats {
-            samples: state.stats.0,
-            fallback_samples: state.stats.1,
-            pedal_switches: state.stats.2,
-            first_failure,
-            programs_solved: state.stats.4,
-            iterations: state.stats.5,
-        };
+        self.plan = state.plan;
+        self.stats = state.stats;
         Ok(())
     }
 

@@ -30,31 +30,86 @@ pub enum QpOutcome {
     Failed(&'static str),
 }
 
-/// Every failure name a [`QpOutcome::Failed`] can carry, so that one read back from an FMU state becomes the
-/// same `&'static str` again.
-const FAILURE_NAMES: [&str; 13] = [
-    "Unsolved",
-    "Solved",
-    "PrimalInfeasible",
-    "DualInfeasible",
-    "AlmostSolved",
-    "AlmostPrimalInfeasible",
-    "AlmostDualInfeasible",
-    "MaxIterations",
-    "MaxTime",
-    "NumericalError",
-    "InsufficientProgress",
-    "CallbackTerminated",
-    "non-finite solution",
+/// The failure when the solver refuses the sample's data.
+const UPDATE_REFUSED: &str = "data update refused";
+/// The failure when Clarabel says solved but the solution is not finite.
+const NON_FINITE: &str = "non-finite solution";
+
+/// Every Clarabel status, so that a failure name read back from an FMU state becomes the same `&'static str`.
+const STATUSES: [SolverStatus; 12] = [
+    SolverStatus::Unsolved,
+    SolverStatus::Solved,
+    SolverStatus::PrimalInfeasible,
+    SolverStatus::DualInfeasible,
+    SolverStatus::AlmostSolved,
+    SolverStatus::AlmostPrimalInfeasible,
+    SolverStatus::AlmostDualInfeasible,
+    SolverStatus::MaxIterations,
+    SolverStatus::MaxTime,
+    SolverStatus::NumericalError,
+    SolverStatus::InsufficientProgress,
+    SolverStatus::CallbackTerminated,
 ];
 
-/// The failure name `name` as the one `&'static str` the solver gives (also "data update refused").
-pub fn known_failure(name: &str) -> Option<&'static str> {
-    FAILURE_NAMES
+/// The failure name `name` as the one `&'static str` a [`QpOutcome::Failed`] carries.
+fn known_failure(name: &str) -> Option<&'static str> {
+    STATUSES
         .iter()
-        .chain(&["data update refused"])
-        .find(|known| **known == name)
-        .copied()
+        .map(|status| status_name(*status))
+        .chain([UPDATE_REFUSED, NON_FINITE])
+        .find(|known| *known == name)
+}
+
+/// A failure's name, `None` for none. (An alias, so that serde's derive sees no `'static` borrow in a field of
+/// this type: [`failure_name`] gives the `&'static str` back from the solver's own names.)
+pub type FailureName = Option<&'static str>;
+
+/// (De)serializes a [`FailureName`] for an FMU state; a name no solve gives is refused.
+pub mod failure_name {
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    /// The name as text.
+    pub fn serialize<S: Serializer>(
+        name: &Option<&'static str>,
+        serializer: S,
+    ) -> Result<S::Ok, S::Error> {
+        name.serialize(serializer)
+    }
+
+    /// The name back as the solver's own `&'static str`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(
+        deserializer: D,
+    ) -> Result<Option<&'static str>, D::Error> {
+        match Option::<String>::deserialize(deserializer)? {
+            None => Ok(None),
+            Some(name) => super::known_failure(&name)
+                .map(Some)
+                .ok_or_else(|| D::Error::custom(format!("unknown solver status {name:?}"))),
+        }
+    }
+}
+
+impl QpOutcome {
+    /// The failure's name, `None` when solved.
+    fn failure(self) -> Option<&'static str> {
+        match self {
+            QpOutcome::Solved => None,
+            QpOutcome::Failed(name) => Some(name),
+        }
+    }
+}
+
+impl serde::Serialize for QpOutcome {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        failure_name::serialize(&self.failure(), serializer)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for QpOutcome {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        Ok(failure_name::deserialize(deserializer)?.map_or(QpOutcome::Solved, QpOutcome::Failed))
+    }
 }
 
 /// The name of a Clarabel status, for the warning (no allocation).
@@ -228,7 +283,7 @@ impl PedalQp {
             .and_then(|()| self.solver.update_b(&self.b));
         match updated {
             Ok(()) => QpOutcome::Solved,
-            Err(_) => QpOutcome::Failed("data update refused"),
+            Err(_) => QpOutcome::Failed(UPDATE_REFUSED),
         }
     }
 
@@ -240,7 +295,7 @@ impl PedalQp {
             return QpOutcome::Failed(status_name(solution.status));
         }
         if !solution.x.iter().all(|v| v.is_finite()) || !solution.obj_val.is_finite() {
-            return QpOutcome::Failed("non-finite solution");
+            return QpOutcome::Failed(NON_FINITE);
         }
         self.x.copy_from_slice(&solution.x);
         self.objective = solution.obj_val;

@@ -18,8 +18,6 @@ mod steps;
 #[cfg(test)]
 mod tests;
 
-use std::fmt;
-
 use serde::Serialize;
 
 pub use band::{speed_band, BandEvent, BandSide, BandViolations, SpeedBand};
@@ -173,27 +171,15 @@ pub enum MetricsError {
         /// The previous sample's time \[s\].
         previous_s: f64,
     },
-    /// A setting is out of range.
-    #[error("metric settings: {0}")]
-    Settings(#[from] ParamError),
+    /// A setting is not finite or lies outside its range.
+    #[error("metric settings: parameter `{parameter}`: {message}")]
+    InvalidSetting {
+        /// The field name in [`MetricSettings`].
+        parameter: &'static str,
+        /// What is wrong and which values are allowed.
+        message: String,
+    },
 }
-
-/// A setting outside its allowed range.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ParamError {
-    /// The field name in [`MetricSettings`].
-    pub parameter: &'static str,
-    /// What is wrong and which values are allowed.
-    pub message: String,
-}
-
-impl fmt::Display for ParamError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "parameter `{}`: {}", self.parameter, self.message)
-    }
-}
-
-impl std::error::Error for ParamError {}
 
 /// How the metrics are computed: tolerance band, vehicle figures for the J2951 road load, step detection and
 /// human-likeness thresholds.
@@ -270,12 +256,12 @@ impl Default for MetricSettings {
 
 impl MetricSettings {
     /// Refuses a setting that is not finite or lies outside its range, naming it.
-    pub fn validate(&self) -> Result<(), ParamError> {
+    pub fn validate(&self) -> Result<(), MetricsError> {
         let check = |parameter: &'static str, value: f64, min: f64, max: f64| {
             if value.is_finite() && (min..=max).contains(&value) {
                 Ok(())
             } else {
-                Err(ParamError {
+                Err(MetricsError::InvalidSetting {
                     parameter,
                     message: format!("{value} is outside the allowed range {min}..={max}"),
                 })
@@ -337,7 +323,7 @@ impl MetricSettings {
             100.0,
         )?;
         if self.settling_band_fraction == 0.0 && self.settling_band_min_kmh == 0.0 {
-            return Err(ParamError {
+            return Err(MetricsError::InvalidSetting {
                 parameter: "settling_band_min_kmh",
                 message: "0 together with settling_band_fraction 0 leaves an empty settling band"
                     .to_owned(),

@@ -482,10 +482,13 @@ fn settings_refuse_a_negative_tolerance() {
         band_tolerance_kmh: -1.0,
         ..MetricSettings::default()
     };
-    assert_eq!(
-        settings.validate().unwrap_err().parameter,
-        "band_tolerance_kmh"
-    );
+    assert!(matches!(
+        settings.validate(),
+        Err(MetricsError::InvalidSetting {
+            parameter: "band_tolerance_kmh",
+            ..
+        })
+    ));
 }
 
 #[test]

@@ -30,7 +30,8 @@ pub use model::{
     DefaultExperiment, InstanceContext, Log, ModelInfo, SlaveModel, StepError, StepTiming,
 };
 pub use variables::{
-    check_table, Accessor, Causality, EnumItem, EnumType, RangePolicy, Variability, Variable,
+    check_real_parameters, check_table, Accessor, Causality, EnumItem, EnumType, RangePolicy,
+    RealParameter, Variability, Variable,
 };
 
 /// Exports all 34 FMI 2.0 common and co-simulation functions for `$model`, forwarding each to the generic

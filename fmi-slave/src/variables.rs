@@ -378,6 +378,73 @@ fn check_units(
     }
 }
 
+/// A Real parameter as a model core declares it: its FMU name, start value, range and unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RealParameter<'a> {
+    /// The FMU variable name.
+    pub name: &'a str,
+    /// The model's default, the variable's start value.
+    pub start: f64,
+    /// Smallest allowed value.
+    pub min: f64,
+    /// Largest allowed value.
+    pub max: f64,
+    /// The unit the FMU declares.
+    pub unit: &'a str,
+}
+
+/// Checks that the table's parameters are exactly `expected`, in order: Real variables with those start values,
+/// ranges and units. A shim runs it in a unit test, so that its table cannot drift from its model core's
+/// parameter table; the error names the first parameter that differs.
+pub fn check_real_parameters<M>(
+    variables: &[Variable<M>],
+    expected: &[RealParameter<'_>],
+) -> Result<(), TableError> {
+    let parameters: Vec<&Variable<M>> = variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .collect();
+    if parameters.len() != expected.len() {
+        return Err(TableError(format!(
+            "the table has {} parameters, the model {}",
+            parameters.len(),
+            expected.len()
+        )));
+    }
+    for (variable, want) in parameters.iter().zip(expected) {
+        let name = variable.name;
+        if name != want.name {
+            return Err(TableError(format!(
+                "parameter `{name}` stands where the model has `{}`",
+                want.name
+            )));
+        }
+        let Accessor::Real {
+            start,
+            min,
+            max,
+            unit,
+            ..
+        } = variable.access
+        else {
+            return Err(TableError(format!("parameter `{name}` is not a Real")));
+        };
+        let declared = (start, min, max, unit);
+        let model = (
+            Some(want.start),
+            Some(want.min),
+            Some(want.max),
+            Some(want.unit),
+        );
+        if declared != model {
+            return Err(TableError(format!(
+                "parameter `{name}`: the table declares (start, min, max, unit) {declared:?}, the model {model:?}"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Checks the rules the FMI standard and this layer put on a table: unique names and value references,
 /// settable variables have setters and start values, read-only ones have neither, start values within range.
 /// The shims run it in a unit test; the layer runs it again at `fmi2Instantiate`.
@@ -513,6 +580,48 @@ mod tests {
             variability: Variability::Continuous,
             access,
         }]
+    }
+
+    fn mass_parameter(max_kg: f64) -> [Variable<Model>; 1] {
+        [Variable {
+            name: "mass",
+            value_reference: 2,
+            description: "Mass",
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            access: Accessor::settable_real(
+                |_| 0.0,
+                |_, _| {},
+                1000.0,
+                Some(1.0),
+                Some(max_kg),
+                "kg",
+                RangePolicy::Refuse,
+            ),
+        }]
+    }
+
+    #[test]
+    fn parameters_that_differ_from_the_model_are_named() {
+        let model = [RealParameter {
+            name: "mass",
+            start: 1000.0,
+            min: 1.0,
+            max: 5000.0,
+            unit: "kg",
+        }];
+        assert_eq!(
+            check_real_parameters(&mass_parameter(5000.0), &model),
+            Ok(())
+        );
+        let err = check_real_parameters(&mass_parameter(9000.0), &model).unwrap_err();
+        assert!(
+            err.0.starts_with("parameter `mass`: the table declares"),
+            "{}",
+            err.0
+        );
+        let err = check_real_parameters(&mass_parameter(5000.0), &[]).unwrap_err();
+        assert_eq!(err.0, "the table has 1 parameters, the model 0");
     }
 
     #[test]

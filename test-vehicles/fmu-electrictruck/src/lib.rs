@@ -232,7 +232,6 @@ fmi_slave::export_fmi2_cosimulation!(ElectricTruckFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi_slave::Causality;
 
     #[test]
     fn the_variable_table_follows_the_fmi_rules() {
@@ -241,32 +240,19 @@ mod tests {
 
     #[test]
     fn every_parameter_has_the_range_and_start_of_the_model() {
-        let parameters: Vec<_> = VARIABLES
+        let expected: Vec<_> = ranges::ALL
             .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-            .collect();
-        assert_eq!(parameters.len(), ranges::ALL.len());
-        for ((variable, range), default) in parameters
-            .iter()
-            .zip(ranges::ALL)
             .zip(ElectricTruckParams::DEFAULT.values())
-        {
-            assert_eq!(variable.name, range.parameter);
-            match variable.access {
-                Accessor::Real {
-                    start,
-                    min,
-                    max,
-                    unit,
-                    ..
-                } => {
-                    assert_eq!(start, Some(default), "{}", variable.name);
-                    assert_eq!((min, max), (Some(range.min), Some(range.max)));
-                    assert_eq!(unit, Some(range.unit));
-                }
-                _ => panic!("{} is not Real", variable.name),
-            }
-        }
+            .map(|(range, start)| fmi_slave::RealParameter {
+                name: range.parameter,
+                start,
+                min: range.min,
+                max: range.max,
+                unit: range.unit,
+            })
+            .collect();
+        fmi_slave::check_real_parameters(VARIABLES, &expected)
+            .expect("parameters as the model has them");
     }
 
     #[test]

@@ -189,7 +189,7 @@ impl<'a, M: SlaveModel> Session<'a, M> {
             time_s: 0.0,
             value_references: M::variables().iter().map(|v| v.value_reference).collect(),
             functions: sys::fmi2CallbackFunctions {
-                logger: Some(sys::logger::callback_logger_handler),
+                logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
                 allocateMemory: None,
                 freeMemory: None,
                 stepFinished: None,

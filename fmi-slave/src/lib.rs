@@ -23,8 +23,7 @@ pub mod testing;
 pub mod units;
 pub mod variables;
 
-/// The raw FMI 2.0 types and constants (bindgen output of `fmi-sys`).
-pub use fmi_sys::fmi2 as sys;
+pub mod sys;
 
 pub use description::{guid, model_description};
 pub use model::{

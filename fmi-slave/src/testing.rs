@@ -41,7 +41,7 @@ pub fn capturing_callbacks() -> sys::fmi2CallbackFunctions {
         }
     });
     sys::fmi2CallbackFunctions {
-        logger: Some(sys::logger::callback_logger_handler),
+        logger: Some(fmi_sys::fmi2::logger::callback_logger_handler),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,

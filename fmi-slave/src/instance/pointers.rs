@@ -95,5 +95,26 @@ pub(super) fn path_from_file_uri(uri: &str) -> Option<PathBuf> {
             i += 1;
         }
     }
-    String::from_utf8(decoded).ok().map(PathBuf::from)
+    let path = String::from_utf8(decoded).ok()?;
+    if cfg!(windows) {
+        Some(PathBuf::from(without_slash_before_drive(&path)))
+    } else {
+        Some(PathBuf::from(path))
+    }
+}
+
+/// `C:/a/b` of a URI's `/C:/a/b` (RFC 8089: `file:///C:/a/b` is the Windows path `C:/a/b`); other paths as they
+/// are. Without it, Windows reads `/C:/a/b` as a folder `C:` under the current drive's root.
+pub(super) fn without_slash_before_drive(path: &str) -> &str {
+    let bytes = path.as_bytes();
+    let drive = bytes.len() >= 3
+        && bytes[0] == b'/'
+        && bytes[1].is_ascii_alphabetic()
+        && bytes[2] == b':'
+        && (bytes.len() == 3 || bytes[3] == b'/' || bytes[3] == b'\\');
+    if drive {
+        &path[1..]
+    } else {
+        path
+    }
 }

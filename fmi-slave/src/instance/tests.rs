@@ -83,6 +83,25 @@ fn file_uris_of_every_common_form_give_the_folder() {
 }
 
 #[test]
+fn windows_drive_paths_lose_the_slash_before_the_drive_letter() {
+    use super::pointers::without_slash_before_drive;
+    assert_eq!(
+        without_slash_before_drive("/C:/Users/a b/resources"),
+        "C:/Users/a b/resources"
+    );
+    assert_eq!(without_slash_before_drive("/d:"), "d:");
+    assert_eq!(without_slash_before_drive("/tmp/r"), "/tmp/r");
+    assert_eq!(without_slash_before_drive("/C:x"), "/C:x");
+    assert_eq!(without_slash_before_drive("/ab:/x"), "/ab:/x");
+    if cfg!(windows) {
+        assert_eq!(
+            path_from_file_uri("file:///C%3A/Temp/fmu/resources"),
+            Some(PathBuf::from("C:/Temp/fmu/resources"))
+        );
+    }
+}
+
+#[test]
 fn communication_points_match_with_fmpy_like_rounding() {
     assert!(is_close(0.1, 0.04999999999999999 + 0.05));
     assert!(is_close(86_400.0, 86_400.0 + 1e-6));

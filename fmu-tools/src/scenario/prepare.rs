@@ -15,8 +15,8 @@ use fmi_host::fmu::Fmu;
 use fmi_host::model_description::{Causality, ModelDescription};
 
 use super::{
-    DesiredSpeedSpec, FmuCache, PreparedRun, Roles, RunOverrides, Scenario, ScenarioContext,
-    ScenarioError, CONTROLLER_PARAMETER, DEFAULT_CONTROLLERS, DEFAULT_LEAD_IN_ACCELERATION_MPS2,
+    default_controllers, DesiredSpeedSpec, FmuCache, PreparedRun, Roles, RunOverrides, Scenario,
+    ScenarioContext, ScenarioError, CONTROLLER_PARAMETER, DEFAULT_LEAD_IN_ACCELERATION_MPS2,
     DESIRED_SPEED, ROAD_GRADE,
 };
 
@@ -32,15 +32,13 @@ impl Scenario {
             Some(list) => Ok(list.iter().cloned().map(Some).collect()),
             None => {
                 let loaded = self.load_fmus(context, fmus)?;
-                let items: Vec<String> = DEFAULT_CONTROLLERS
+                let controllers = default_controllers();
+                let items: Vec<String> = controllers
                     .iter()
                     .map(|run| self.controller_variant(run).controller)
                     .collect();
                 if self.controller_path(&loaded, &items)?.is_some() {
-                    Ok(DEFAULT_CONTROLLERS
-                        .iter()
-                        .map(|c| Some(c.to_string()))
-                        .collect())
+                    Ok(controllers.into_iter().map(Some).collect())
                 } else {
                     Ok(vec![None])
                 }

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-driver/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-driver -->
-<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{0722f132-32e4-77b1-ddcb-5da766412726}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{9fe77823-0614-a1f2-62cf-0337e0327e24}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Driver" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -376,6 +376,10 @@
     <!-- 72 -->
     <ScalarVariable name="hold_brake" valueReference="161" description="controller = hold: brake pedal position held, 0 to 100 %" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
+    </ScalarVariable>
+    <!-- 73 -->
+    <ScalarVariable name="controller_item" valueReference="1100" description="controller as an Integer, for masters without enumerations (libcosim, Ecos): 1 = pid, 2 = pi_ff, 3 = mpc, 4 = hold" causality="parameter" variability="fixed">
+      <Integer min="1" max="4" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

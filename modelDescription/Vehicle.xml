@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-vehicle/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-vehicle -->
-<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{1722071e-7804-552b-e01d-78ab21bb6aa2}" description="Reference truck: longitudinal physics of a 4x2 tractor with semi-trailer (9 L or 16 L engine, 12-speed AMT, 15-40 t), or (model = simplified) the linear model identified from it" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{797f6c49-fd54-d091-a986-d8152f158634}" description="Reference truck: longitudinal physics of a 4x2 tractor with semi-trailer (9 L or 16 L engine, 12-speed AMT, 15-40 t), or (model = simplified) the linear model identified from it" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Vehicle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -202,6 +202,18 @@
     <!-- 34 -->
     <ScalarVariable name="fault_stop_kind" valueReference="123" description="How the FMU ends the run at fault_stop_time: discard (fmi2Discard, terminated) or error (fmi2Error)" causality="parameter" variability="fixed">
       <Enumeration declaredType="StopFault" start="1"/>
+    </ScalarVariable>
+    <!-- 35 -->
+    <ScalarVariable name="engine_item" valueReference="1100" description="engine as an Integer, for masters without enumerations (libcosim, Ecos): 1 = dc09, 2 = dc16" causality="parameter" variability="fixed">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 36 -->
+    <ScalarVariable name="model_item" valueReference="1120" description="model as an Integer, for masters without enumerations (libcosim, Ecos): 1 = reference, 2 = simplified" causality="parameter" variability="fixed">
+      <Integer min="1" max="2" start="1"/>
+    </ScalarVariable>
+    <!-- 37 -->
+    <ScalarVariable name="fault_stop_kind_item" valueReference="1123" description="fault_stop_kind as an Integer, for masters without enumerations (libcosim, Ecos): 1 = discard, 2 = error" causality="parameter" variability="fixed">
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

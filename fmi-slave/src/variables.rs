@@ -199,6 +199,45 @@ impl<M> Accessor<M> {
         }
     }
 
+    /// The Integer twin of a settable Enumeration: the same getter, setter and start, declared as an Integer
+    /// with `min`/`max` the smallest and largest item (values outside refused), for masters that skip
+    /// Enumeration variables (libcosim and Ecos read only Real, Integer, Boolean and String). The twin has a
+    /// value reference of its own, so no variable is an alias of another. The items must be consecutive
+    /// numbers, so that `[min, max]` holds exactly the items (checked when the table is built, at compile
+    /// time for a `static` table).
+    pub const fn integer_twin(
+        get: fn(&M) -> i32,
+        set: fn(&mut M, i32),
+        start: i32,
+        declared_type: &'static EnumType,
+    ) -> Self {
+        let items = declared_type.items;
+        assert!(!items.is_empty(), "an enumeration type needs items");
+        let (mut min, mut max, mut index) = (items[0].value, items[0].value, 1);
+        while index < items.len() {
+            let value = items[index].value;
+            if value < min {
+                min = value;
+            }
+            if value > max {
+                max = value;
+            }
+            index += 1;
+        }
+        assert!(
+            (max - min) as usize + 1 == items.len(),
+            "integer_twin: the enumeration's items must be consecutive numbers"
+        );
+        Accessor::Integer {
+            get,
+            set: Some(set),
+            start: Some(start),
+            min: Some(min),
+            max: Some(max),
+            range: RangePolicy::Refuse,
+        }
+    }
+
     /// A read-only Integer output (a gear, a counter).
     pub const fn integer_output(get: fn(&M) -> i32) -> Self {
         Accessor::Integer {
@@ -513,6 +552,70 @@ mod tests {
             variability: Variability::Continuous,
             access,
         }]
+    }
+
+    static LEVELS: EnumType = EnumType {
+        name: "Level",
+        description: "A level",
+        items: &[
+            EnumItem {
+                name: "low",
+                value: 2,
+                description: "Low",
+            },
+            EnumItem {
+                name: "mid",
+                value: 3,
+                description: "Mid",
+            },
+            EnumItem {
+                name: "high",
+                value: 4,
+                description: "High",
+            },
+        ],
+    };
+
+    #[test]
+    fn an_integer_twin_takes_the_items_range_and_refuses_outside() {
+        let twin: Accessor<Model> = Accessor::integer_twin(|_| 3, |_, _| {}, 3, &LEVELS);
+        match twin {
+            Accessor::Integer {
+                start,
+                min,
+                max,
+                range,
+                set,
+                ..
+            } => {
+                assert_eq!((start, min, max), (Some(3), Some(2), Some(4)));
+                assert_eq!(range, RangePolicy::Refuse);
+                assert!(set.is_some());
+            }
+            _ => panic!("an integer twin is an Integer"),
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "consecutive")]
+    fn an_integer_twin_of_items_with_a_gap_is_refused() {
+        static GAP: EnumType = EnumType {
+            name: "Gap",
+            description: "Items 1 and 3",
+            items: &[
+                EnumItem {
+                    name: "one",
+                    value: 1,
+                    description: "One",
+                },
+                EnumItem {
+                    name: "three",
+                    value: 3,
+                    description: "Three",
+                },
+            ],
+        };
+        let _twin: Accessor<Model> = Accessor::integer_twin(|_| 1, |_, _| {}, 1, &GAP);
     }
 
     #[test]

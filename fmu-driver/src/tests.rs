@@ -29,10 +29,12 @@ fn set_through_the_table(model: &mut DriverFmu, variable: &Variable<DriverFmu>, 
     }
 }
 
+/// The numeric parameters of the settings tables (not `controller_item`, the Integer twin of `controller`).
 fn numeric_parameters() -> impl Iterator<Item = &'static Variable<DriverFmu>> {
     variables().iter().filter(|v| {
         v.causality == Causality::Parameter
             && matches!(v.access, Accessor::Real { .. } | Accessor::Integer { .. })
+            && v.name != "controller_item"
     })
 }
 

@@ -116,6 +116,7 @@ fn table() -> Vec<Variable<DriverFmu>> {
         }
         match row.name {
             "controller" => row.description = once(controller_description()),
+            "controller_item" => row.description = once(controller_item_description()),
             "model_file" => row.description = once(model_file_description()),
             _ => {}
         }
@@ -212,6 +213,18 @@ fn controller_description() -> String {
     )
 }
 
+/// `controller_item`: the items' numbers, for a user of a master that shows no enumeration.
+fn controller_item_description() -> String {
+    let items: Vec<String> = ControllerKind::ALL
+        .iter()
+        .map(|kind| format!("{} = {}", *kind as i32, kind.name()))
+        .collect();
+    format!(
+        "controller as an Integer, for masters without enumerations (libcosim, Ecos): {}",
+        items.join(", ")
+    )
+}
+
 /// `model_file`: for the controllers that need a prediction model.
 fn model_file_description() -> String {
     let users: Vec<&str> = ControllerKind::ALL
@@ -291,6 +304,12 @@ fn fixed_rows() -> Vec<Variable<DriverFmu>> {
             set: Some(|m, v| m.settings.controller = ControllerKind::from_value(v).unwrap_or(m.settings.controller)),
             start: Some(DriverSettings::DEFAULT.controller as i32), declared_type: &CONTROLLER_TYPE },
         "Which controller drives (generated from ControllerKind::ALL)"),
+    // The Integer twin of `controller` (value reference + 1000), for masters that skip Enumeration variables.
+    variable!("controller_item", 1100, Parameter, Fixed,
+        Accessor::integer_twin(|m| m.settings.controller as i32,
+            |m, v| m.settings.controller = ControllerKind::from_value(v).unwrap_or(m.settings.controller),
+            DriverSettings::DEFAULT.controller as i32, &CONTROLLER_TYPE),
+        "controller as an Integer (generated from ControllerKind::ALL)"),
     variable!("model_file", 137, Parameter, Fixed,
         Accessor::String { get: |m| m.model_file.as_str(), set: Some(|m, v| m.model_file = v.to_string()), start: Some("") },
         "The prediction model file (generated from ControllerKind::ALL)"),

@@ -368,6 +368,18 @@ static VARIABLES: &[Variable<Vehicle>] = &[
     variable!("fault_stop_kind", 123, Parameter, Fixed,
         Accessor::Enumeration { get: |m| m.stop_fault.kind, set: Some(|m, v| m.stop_fault.kind = v), start: Some(1), declared_type: &STOP_KIND_TYPE },
         "How the FMU ends the run at fault_stop_time: discard (fmi2Discard, terminated) or error (fmi2Error)"),
+    // Integer twins of the enumerations (value reference + 1000), for masters that skip Enumeration variables.
+    variable!("engine_item", 1100, Parameter, Fixed,
+        Accessor::integer_twin(|m| m.params.engine as i32, |m, v| m.params.engine = engine_from(v),
+            TruckParams::DEFAULT.engine as i32, &ENGINE_TYPE),
+        "engine as an Integer, for masters without enumerations (libcosim, Ecos): 1 = dc09, 2 = dc16"),
+    variable!("model_item", 1120, Parameter, Fixed,
+        Accessor::integer_twin(|m| m.model_kind as i32, |m, v| m.model_kind = model_kind_from(v),
+            ModelKind::Reference as i32, &MODEL_TYPE),
+        "model as an Integer, for masters without enumerations (libcosim, Ecos): 1 = reference, 2 = simplified"),
+    variable!("fault_stop_kind_item", 1123, Parameter, Fixed,
+        Accessor::integer_twin(|m| m.stop_fault.kind, |m, v| m.stop_fault.kind = v, 1, &STOP_KIND_TYPE),
+        "fault_stop_kind as an Integer, for masters without enumerations (libcosim, Ecos): 1 = discard, 2 = error"),
 ];
 
 impl SlaveModel for Vehicle {

@@ -11,7 +11,7 @@ cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --locked --features integration-tests/cross-platform -- -D warnings
 
 echo "== model description drift"
-cargo test --locked -p fmu-vehicle -p fmu-driver -p fmu-citybus -p fmu-electrictruck -p fmu-deliveryvan --test model_description
+cargo test --locked -p fmu-vehicle -p fmu-driver -p fmu-cyclesource -p fmu-citybus -p fmu-electrictruck -p fmu-deliveryvan --test model_description
 
 echo "== package the FMUs (linux64 and win64)"
 bash tools/cross.sh --out target/fmu

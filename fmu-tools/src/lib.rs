@@ -17,4 +17,5 @@ pub mod report;
 pub mod scenario;
 pub mod simulate;
 pub mod soak;
+pub mod ssp;
 pub mod suite;

@@ -72,8 +72,15 @@ enum Command {
         #[arg(long)]
         mpc: bool,
     },
-    /// Run one scenario (TOML) with each of its driver controllers; write trace, metrics and plot per run.
+    /// Run one scenario (TOML) with each of its driver controllers; write trace, metrics and plot per run. An SSP
+    /// package (X.ssp) runs its system instead: <out>/<X>/trace.csv.
     Run(fmu_tools::suite::RunArgs),
+    /// SSP 1.0: `ssp export SCENARIO.toml OUT.ssp` writes a scenario run as a package libcosim runs.
+    Ssp {
+        /// What to do.
+        #[command(subcommand)]
+        command: fmu_tools::ssp::SspCommand,
+    },
     /// Run every scenario of tools/scenarios with each controller in parallel; write out/report.md.
     Suite(fmu_tools::suite::SuiteArgs),
     /// Run a scenario with several controllers and draw them over the same stretch into one PNG.
@@ -196,7 +203,16 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
                 println!("best: {best}");
             }
         }
+        Command::Run(args)
+            if args
+                .scenario
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("ssp")) =>
+        {
+            fmu_tools::ssp::run_command(&args.scenario, &args.out, args.log_calls.clone())?
+        }
         Command::Run(args) => fmu_tools::suite::run_command(&args)?,
+        Command::Ssp { command } => fmu_tools::ssp::ssp_command(&command)?,
         Command::Simulate(args) => fmu_tools::simulate::simulate_command(&args)?,
         Command::Suite(args) => fmu_tools::suite::suite_command(&args)?,
         Command::Compare(args) => fmu_tools::suite::compare_command(&args)?,

@@ -19,9 +19,12 @@ use fmi_host::model_description::{ModelDescription, ModelDescriptionError};
 use crate::platforms::{self, Platform};
 
 /// The FMUs of this workspace: (FMU name, crate). The FMU name names `modelDescription/<Name>.xml` and
-/// the output `<Name>.fmu`.
-pub const WORKSPACE_FMUS: [(&str, &str); 2] =
-    [("Vehicle", "fmu-vehicle"), ("Driver", "fmu-driver")];
+/// the output `<Name>.fmu`. CycleSource feeds a drive cycle to masters without signal sources (an exported SSP).
+pub const WORKSPACE_FMUS: [(&str, &str); 3] = [
+    ("Vehicle", "fmu-vehicle"),
+    ("Driver", "fmu-driver"),
+    ("CycleSource", "fmu-cyclesource"),
+];
 
 /// The test vehicles for calibration (issue 13): (FMU name, crate). Their crates live in
 /// `test-vehicles/<crate>` and their `.fmu` files go to `<out>/test-vehicles/`, apart from the project's own.
@@ -54,12 +57,16 @@ fn planned_fmus(
 
 /// Files an FMU ships in its `resources/` from another crate's folder, so that there is one committed copy:
 /// (FMU name, source relative to the workspace root, name under `resources/`). The driver's MPC predicts with
-/// the simplified vehicle's model file.
-pub const SHARED_RESOURCES: [(&str, &str, &str); 1] = [(
-    "Driver",
-    "fmu-vehicle/resources/simplified_model.json",
-    "simplified_model.json",
-)];
+/// the simplified vehicle's model file; the cycle source runs the ARB transient unless its `cycle.csv` is replaced
+/// (as `fmu-tools ssp export` does with the scenario's cycle).
+pub const SHARED_RESOURCES: [(&str, &str, &str); 2] = [
+    (
+        "Driver",
+        "fmu-vehicle/resources/simplified_model.json",
+        "simplified_model.json",
+    ),
+    ("CycleSource", "tools/cycles/arb_transient.csv", "cycle.csv"),
+];
 
 /// Why packaging failed.
 #[derive(Debug, thiserror::Error)]

@@ -442,74 +442,6 @@ where
         .draw()?;
     Ok(())
 }
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn trace(n: usize) -> Trace {
-        let time_s: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();
-        Trace {
-            desired_speed_mps: time_s.iter().map(|t| (t / 2.0).min(10.0)).collect(),
-            speed_mps: time_s.iter().map(|t| (t / 2.1).min(10.0)).collect(),
-            accelerator_pct: time_s
-                .iter()
-                .map(|t| if *t < 30.0 { 50.0 } else { 0.0 })
-                .collect(),
-            brake_pct: time_s
-                .iter()
-                .map(|t| if *t > 31.0 { 20.0 } else { 0.0 })
-                .collect(),
-            gear: time_s.iter().map(|t| 2.0 + (t / 10.0).floor()).collect(),
-            distance_m: None,
-            time_s,
-        }
-    }
-
-    #[test]
-    fn plot_without_text_needs_no_font() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("plot.png");
-        let options = PlotOptions {
-            size_px: (400, 300),
-            text: false,
-            ..PlotOptions::default()
-        };
-        plot_run(&trace(400), "t", &options, &path).unwrap();
-        let bytes = std::fs::read(&path).unwrap();
-        assert_eq!(&bytes[1..4], b"PNG");
-    }
-
-    #[test]
-    fn a_comparison_plot_draws_the_stretch_of_each_run() {
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("compare.png");
-        let options = PlotOptions {
-            size_px: (400, 300),
-            text: false,
-            ..PlotOptions::default()
-        };
-        let (a, b) = (trace(400), trace(400));
-        plot_comparison(&[("a", &a), ("b", &b)], 5.0, 25.0, "t", &options, &path).unwrap();
-        assert_eq!(&std::fs::read(&path).unwrap()[1..4], b"PNG");
-        let error = plot_comparison(&[("a", &a)], 500.0, 600.0, "t", &options, &path).unwrap_err();
-        assert!(
-            error.to_string().contains("fewer than 2 samples"),
-            "{error}"
-        );
-    }
-
-    #[test]
-    fn plot_with_text_when_the_font_is_there() {
-        if plot_font().is_err() {
-            // Covered by plot_without_text_needs_no_font; the suite reports the missing font in its notes.
-            return;
-        }
-        let dir = tempfile::tempdir().unwrap();
-        let path = dir.path().join("plot.png");
-        plot_run(&trace(400), "title", &PlotOptions::default(), &path).unwrap();
-        assert!(std::fs::metadata(&path).unwrap().len() > 1000);
-    }
-}
 
 /// Draws every number column of a recording (Real, Integer, Boolean; String columns are left out) over time,
 /// one panel per variable as fmpy's `plot_result` does, Integer and Boolean columns as steps; writes a PNG.
@@ -584,4 +516,73 @@ pub fn plot_recording(
     }
     root.present()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn trace(n: usize) -> Trace {
+        let time_s: Vec<f64> = (0..n).map(|i| i as f64 * 0.1).collect();
+        Trace {
+            desired_speed_mps: time_s.iter().map(|t| (t / 2.0).min(10.0)).collect(),
+            speed_mps: time_s.iter().map(|t| (t / 2.1).min(10.0)).collect(),
+            accelerator_pct: time_s
+                .iter()
+                .map(|t| if *t < 30.0 { 50.0 } else { 0.0 })
+                .collect(),
+            brake_pct: time_s
+                .iter()
+                .map(|t| if *t > 31.0 { 20.0 } else { 0.0 })
+                .collect(),
+            gear: time_s.iter().map(|t| 2.0 + (t / 10.0).floor()).collect(),
+            distance_m: None,
+            time_s,
+        }
+    }
+
+    #[test]
+    fn plot_without_text_needs_no_font() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("plot.png");
+        let options = PlotOptions {
+            size_px: (400, 300),
+            text: false,
+            ..PlotOptions::default()
+        };
+        plot_run(&trace(400), "t", &options, &path).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG");
+    }
+
+    #[test]
+    fn a_comparison_plot_draws_the_stretch_of_each_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("compare.png");
+        let options = PlotOptions {
+            size_px: (400, 300),
+            text: false,
+            ..PlotOptions::default()
+        };
+        let (a, b) = (trace(400), trace(400));
+        plot_comparison(&[("a", &a), ("b", &b)], 5.0, 25.0, "t", &options, &path).unwrap();
+        assert_eq!(&std::fs::read(&path).unwrap()[1..4], b"PNG");
+        let error = plot_comparison(&[("a", &a)], 500.0, 600.0, "t", &options, &path).unwrap_err();
+        assert!(
+            error.to_string().contains("fewer than 2 samples"),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn plot_with_text_when_the_font_is_there() {
+        if plot_font().is_err() {
+            // Covered by plot_without_text_needs_no_font; the suite reports the missing font in its notes.
+            return;
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("plot.png");
+        plot_run(&trace(400), "title", &PlotOptions::default(), &path).unwrap();
+        assert!(std::fs::metadata(&path).unwrap().len() > 1000);
+    }
 }

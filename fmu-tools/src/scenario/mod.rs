@@ -56,7 +56,9 @@ use std::sync::{Arc, Mutex, PoisonError};
 
 use drive_metrics::cycle::{CycleError, DriveCycle};
 use driver_model::{ControllerKind, VariantValue};
-use fmi_host::cosim::{CosimError, Cosimulation, ParameterValue};
+use fmi_host::cosim::{
+    Connection, CosimError, Cosimulation, ParameterValue, ParticipantConfig, SourceFeed,
+};
 use fmi_host::fmu::{Fmu, FmuArchive, FmuError};
 
 pub use file::{
@@ -279,6 +281,22 @@ pub struct PreparedRun {
     pub metrics_from_s: f64,
     /// How the run should end (`completed`, `stopped`, `failed`).
     pub expected_outcome: String,
+}
+
+/// A scenario run as a system of FMUs only ([`Scenario::system_parts`]), for an export.
+pub struct SystemParts {
+    /// The FMU instances in stepping order, with their parameters as the run sets them.
+    pub participants: Vec<ParticipantConfig>,
+    /// The output-to-input connections.
+    pub connections: Vec<Connection>,
+    /// The desired-speed cycle (its lead-in included), if the scenario has one.
+    pub cycle: Option<Arc<DriveCycle>>,
+    /// The inputs the desired speed feeds, each at its look-ahead (`desired_speed_ahead_k`: `k x preview_step`).
+    pub desired_speed_feeds: Vec<SourceFeed>,
+    /// The inputs the cycle's grade feeds.
+    pub grade_feeds: Vec<SourceFeed>,
+    /// The stop time \[s\].
+    pub stop_time_s: f64,
 }
 
 impl PreparedRun {

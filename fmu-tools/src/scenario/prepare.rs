@@ -16,8 +16,8 @@ use fmi_host::model_description::{Causality, ModelDescription};
 
 use super::{
     default_controllers, DesiredSpeedSpec, FmuCache, PreparedRun, Roles, RunOverrides, Scenario,
-    ScenarioContext, ScenarioError, CONTROLLER_PARAMETER, DEFAULT_LEAD_IN_ACCELERATION_MPS2,
-    DESIRED_SPEED, ROAD_GRADE,
+    ScenarioContext, ScenarioError, SystemParts, CONTROLLER_PARAMETER,
+    DEFAULT_LEAD_IN_ACCELERATION_MPS2, DESIRED_SPEED, ROAD_GRADE,
 };
 
 impl Scenario {
@@ -153,6 +153,58 @@ impl Scenario {
                 .expect
                 .clone()
                 .unwrap_or_else(|| "completed".to_string()),
+        })
+    }
+
+    /// The run with `controller` as a system of FMUs only, for an export (`fmu-tools ssp export`): the
+    /// participants with their parameters (faults and the controller's item included), the connections, and
+    /// the desired-speed cycle with the inputs it and its grade feed, to be fed by a cycle-source FMU. `Err` for
+    /// what such a system cannot carry: `[[source]]` signals, signal faults, a grade other than the cycle's.
+    pub fn system_parts(
+        &self,
+        context: &ScenarioContext,
+        fmus: &FmuCache,
+        controller: Option<&str>,
+    ) -> Result<SystemParts, ScenarioError> {
+        if !self.sources.is_empty() || !self.signal_faults.is_empty() {
+            return Err(self.invalid(
+                "[[source]] signals and [[signal_fault]]s have no counterpart in an exported system: only the \
+                 desired-speed cycle and its grade are fed (by the cycle-source FMU)",
+            ));
+        }
+        if self
+            .grade
+            .as_ref()
+            .is_some_and(|g| g.constant.is_some() || g.steps.is_some() || g.cycle.is_some())
+        {
+            return Err(self.invalid(
+                "[grade] other than the desired-speed cycle's own grade cannot be exported (the cycle-source \
+                 FMU outputs the grade of the cycle it reads)",
+            ));
+        }
+        let loaded = self.load_fmus(context, fmus)?;
+        let mut participants = self.participants(&loaded);
+        self.set_faults(&mut participants);
+        if let Some(run) = controller {
+            self.select_controller(&loaded, &mut participants, run)?;
+        }
+        let connections = self.parsed_connections()?;
+        let cycle = self.desired_speed_cycle(context)?;
+        let (mut desired_speed_feeds, mut grade_feeds) = (Vec::new(), Vec::new());
+        if let (Some(cycle), Some(spec)) = (&cycle, &self.desired_speed) {
+            desired_speed_feeds = self.desired_speed_source(spec, cycle, &participants)?.feeds;
+        }
+        if let Some(grade) = self.grade_source(context, cycle.as_ref(), &participants)? {
+            grade_feeds = grade.feeds;
+        }
+        let stop_time_s = self.stop_time_s(cycle.as_deref())?;
+        Ok(SystemParts {
+            participants,
+            connections,
+            cycle,
+            desired_speed_feeds,
+            grade_feeds,
+            stop_time_s,
         })
     }
 

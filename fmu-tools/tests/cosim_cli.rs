@@ -90,7 +90,7 @@ fn run_writes_the_trace_the_metrics_and_the_plot() {
     );
     assert!(header.contains("\"vehicle.speed\""), "{header}");
     assert!(
-        trace.lines().last().unwrap().starts_with("350,"),
+        trace.lines().last().unwrap().starts_with("350.0,"),
         "ends at the stop time"
     );
     let metrics: serde_json::Value =
@@ -129,7 +129,7 @@ fn run_against_another_cycle_stops_at_its_end() {
     let trace =
         std::fs::read_to_string(out.path().join("arb_transient_dc16/pi_ff/trace.csv")).unwrap();
     assert!(
-        trace.lines().last().unwrap().starts_with("765,"),
+        trace.lines().last().unwrap().starts_with("765.0,"),
         "hwfet lasts 765 s"
     );
 }

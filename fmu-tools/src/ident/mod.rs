@@ -208,9 +208,17 @@ fn recorded_parameters(participant: &ParticipantConfig) -> BTreeMap<String, Reco
     for variable in description.variables() {
         // `model` and `model_file` choose the vehicle model, they are no property of the truck (the data
         // always come from the reference truck).
+        // `X_item` next to an Enumeration `X` is its Integer twin (for masters without enumerations): the same
+        // setting, recorded once as `X`.
+        let is_twin = variable.name.strip_suffix("_item").is_some_and(|base| {
+            description
+                .variable(base)
+                .is_some_and(|v| v.variable_type() == VariableType::Enumeration)
+        });
         if variable.causality != Causality::Parameter
             || variable.name == "model"
             || variable.name == "model_file"
+            || is_twin
         {
             continue;
         }

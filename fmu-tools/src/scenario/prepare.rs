@@ -261,9 +261,24 @@ impl Scenario {
         let path = self
             .controller_path(loaded, std::slice::from_ref(&variant.controller))?
             .ok_or_else(|| {
+                // Name the items there are, where an FMU has a `controller` enumeration without this one.
+                let offered: Vec<String> = loaded
+                    .iter()
+                    .filter_map(|fmu| {
+                        let description = fmu.model_description();
+                        let variable = description.variable(CONTROLLER_PARAMETER)?;
+                        let items = description.enumeration_items(variable)?;
+                        Some(items.iter().map(|i| i.name.clone()).collect::<Vec<_>>().join(", "))
+                    })
+                    .collect();
+                let items = if offered.is_empty() {
+                    String::new()
+                } else {
+                    format!("; its items: {}", offered.join("; "))
+                };
                 self.invalid(format!(
                     "controller {item:?} asked for, but no FMU has a `{CONTROLLER_PARAMETER}` parameter that \
-                     is an enumeration with the item {item:?} (set `controller_parameter`, or \
+                     is an enumeration with the item {item:?}{items} (set `controller_parameter`, or \
                      `controllers = []`)"
                 ))
             })?;

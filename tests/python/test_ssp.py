@@ -1,5 +1,5 @@
 """`fmu-tools ssp export` and `fmu-tools run X.ssp`: the ARB transient (16 L, MPC) exported as an SSP 1.0 package
-runs in libcosim (loading the package: SystemStructure.ssd, the FMUs, the .ssv parameter sets, the cycle-source
+runs in libcosim and Ecos (loading the package: SystemStructure.ssd, the FMUs, the .ssv parameter sets, the cycle-source
 FMU) and in our master, and their speed traces agree: RMSSE within 0.05 km/h of each other and of the scenario run.
 
 Step orders: libcosim steps every due component from t with the inputs as they were at t (Jacobi); our master
@@ -101,3 +101,26 @@ def test_exported_arb_transient_runs_alike_in_libcosim_and_our_master(exported, 
     assert t_ours[-1] == pytest.approx(t_lib[-1])
     assert abs(theirs - ours) <= 0.05
     assert abs(ours - scenario) <= 0.05
+
+
+def ecos_rmsse_kmh(ssp: Path) -> float:
+    ecospy = pytest.importorskip("ecospy", reason="ecospy (Ecos) does not load here: it needs Debian's libtbb12")
+    sim = ecospy.EcosSimulation(step_size=0.01, ssp_path=str(ssp))
+    # Ecos applies the parameter sets of the name init is given (the export names every set so).
+    sim.init(parameter_set="initial_values")
+    assert (sim.get_integer("vehicle::engine_item"), sim.get_integer("driver::controller_item")) == (2, 3)
+    per_row = int(round(RECORD_S / 0.01))
+    errors = [0.0]
+    for _ in range(int(round(read_cycle("arb_transient").duration_s / RECORD_S))):
+        sim.step(per_row)
+        errors.append((sim.get_real("vehicle::speed") - sim.get_real("cycle::desired_speed")) * KMH)
+    sim.terminate()
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+def test_exported_arb_transient_runs_in_ecos_with_the_engine_and_controller_set(exported, tmp_path):
+    # Ecos (ecospy) also reads no Enumeration variable: the twins carry the 16 L engine and the MPC.
+    theirs = ecos_rmsse_kmh(exported)
+    scenario = our_rmsse_kmh(tmp_path, "mpc")
+    print(f"exported ARB transient, 16 L, mpc: RMSSE Ecos {theirs:.3f} km/h, the scenario run {scenario:.3f} km/h")
+    assert abs(theirs - scenario) <= 0.05

@@ -30,6 +30,11 @@ pub use read::{read, run_command, SspSystem};
 /// The name of the cycle-source component in an exported system.
 pub const CYCLE_COMPONENT: &str = "cycle";
 
+/// The name of every component's parameter set: Ecos applies the sets of the name `init` is given
+/// (`EcosSimulation.init(parameter_set="initial_values")`), libcosim each component's first binding whatever
+/// its name.
+pub const PARAMETER_SET_NAME: &str = "initial_values";
+
 /// The cycle-source FMU's file name (in the FMU folder, as `fmu-tools package` writes it).
 pub const CYCLE_SOURCE_FMU: &str = "CycleSource.fmu";
 
@@ -190,8 +195,7 @@ fn parameter_set(participant: &ParticipantConfig) -> Result<String, String> {
     let mut text = format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet \
          xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" \
-         name=\"{}\">\n  <ssv:Parameters>\n",
-        attribute(&participant.name)
+         name=\"{PARAMETER_SET_NAME}\">\n  <ssv:Parameters>\n"
     );
     for name in order {
         text += &parameter_element(description, &participant.name, name, last[name])?;
@@ -396,7 +400,7 @@ pub fn export(
         let mut set = format!(
             "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssv:ParameterSet \
              xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" version=\"1.0\" \
-             name=\"{CYCLE_COMPONENT}\">\n  <ssv:Parameters>\n    <ssv:Parameter name=\"output_step\">\
+             name=\"{PARAMETER_SET_NAME}\">\n  <ssv:Parameters>\n    <ssv:Parameter name=\"output_step\">\
              <ssv:Real value=\"{base_s:?}\"/></ssv:Parameter>\n"
         );
         if let Some(step) = preview_step_s {

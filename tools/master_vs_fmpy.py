@@ -4,12 +4,15 @@ same (largest difference over every variable). Prints a Markdown table for docs/
 
     .venv/bin/python tools/master_vs_fmpy.py [--repeat 5]
 
-Each figure is the best of --repeat runs: ours is the whole command (process start, unzip, load, run, CSV out),
-fmpy's the `simulate_fmu` call in this process (unzip, load, run, result array), so ours carries more.
+Each figure is the best of --repeat runs: ours is the whole command (process start, unzip, load, run, CSV out)
+and the run inside it (instantiate to terminate, as the command reports it), fmpy's the `simulate_fmu` call in
+this process (unzip, load, run, result array). Then the closed loop of our two FMUs (the ARB transient, 16 L,
+PID): `fmu-tools bench --scenario`, this master against the fmpy loop of tests/python/cosim_loop.py.
 """
 
 import argparse
 import csv
+import re
 import subprocess
 import sys
 import tempfile
@@ -42,8 +45,9 @@ def main():
     args = parser.parse_args()
     if not REFERENCE_DIR.is_dir():
         sys.exit(f"{REFERENCE_DIR} is absent: the Reference FMUs come with the shared folder beside the repository")
-    print("| FMU | steps | fmu-tools simulate [ms] | fmpy simulate_fmu [ms] | fmpy / fmu-tools | largest difference |")
-    print("|---|---:|---:|---:|---:|---:|")
+    print("| FMU | steps | fmu-tools simulate, command [ms] | its run [ms] | fmpy simulate_fmu [ms] | "
+          "fmpy / command | largest difference |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "result.csv"
         for name, step, stop in CASES:
@@ -51,6 +55,10 @@ def main():
             command = [args.fmu_tools, "simulate", fmu, "--stop-time", str(stop), "--step-size", str(step),
                        "--output-interval", str(step), "--output-file", str(out)]
             ours_s, _ = best_of(args.repeat, lambda: subprocess.run(command, check=True, capture_output=True))
+            runs_ms = []
+            for _ in range(args.repeat):
+                stderr = subprocess.run(command, check=True, capture_output=True, text=True).stderr
+                runs_ms.append(float(re.search(r"([0-9.]+) ms wall time", stderr).group(1)))
             theirs_s, reference = best_of(args.repeat, lambda: fmpy.simulate_fmu(
                 fmu, fmi_type="CoSimulation", stop_time=stop, step_size=step, output_interval=step))
             with open(out, newline="") as file:
@@ -60,8 +68,15 @@ def main():
                 ours = np.array([float(r[column]) if r[column] not in ("true", "false") else r[column] == "true"
                                  for r in rows], dtype=float)
                 largest = max(largest, float(np.max(np.abs(ours - reference[column].astype(float)))))
-            print(f"| {name} | {int(round(stop / step))} | {ours_s * 1e3:.1f} | {theirs_s * 1e3:.1f} | "
-                  f"{theirs_s / ours_s:.1f} | {largest:g} |")
+            print(f"| {name} | {int(round(stop / step))} | {ours_s * 1e3:.1f} | {min(runs_ms):.2f} | "
+                  f"{theirs_s * 1e3:.1f} | {theirs_s / ours_s:.1f} | {largest:g} |")
+    print()
+    print("Closed loop (`fmu-tools bench --scenario tools/scenarios/arb_transient_dc16.toml --repeat 1`):")
+    print()
+    bench = subprocess.run([args.fmu_tools, "bench", "--scenario", "tools/scenarios/arb_transient_dc16.toml",
+                            "--repeat", "1"], cwd=REPO_ROOT, check=True, capture_output=True, text=True)
+    for line in bench.stdout.splitlines():
+        print(f"    {line}")
 
 
 if __name__ == "__main__":

@@ -401,14 +401,14 @@ pub fn simulate_command(args: &SimulateArgs) -> Result<(), Box<dyn Error>> {
             .map_err(|e| format!("cannot draw {}: {e}", path.display()))?;
     }
     eprintln!(
-        "{}: {outcome}; {} rows to t = {} s (step {} s, output interval {} s, stop {} s), {:.3} s wall time",
+        "{}: {outcome}; {} rows to t = {} s (step {} s, output interval {} s, stop {} s), {:.3} ms wall time",
         args.fmu.display(),
         recording.len(),
         stats.simulated_time_s,
         experiment.step_size_s,
         experiment.output_interval_s,
         experiment.stop_time_s,
-        stats.wall_time_s
+        stats.wall_time_s * 1e3
     );
     if let Some(path) = &args.log_calls {
         eprintln!("FMI calls logged to {}", path.display());

@@ -590,9 +590,13 @@ mod tests {
             .count();
         assert_eq!(
             parameters,
-            ranges::ALL.len() + 5,
-            "every range plus the engine, the model and its file, and the stop fault's time and kind"
+            ranges::ALL.len() + 5 + 3,
+            "every range plus the engine, the model and its file, the stop fault's time and kind, and the \
+             Integer twins of the three enumerations"
         );
+        for twin in ["engine_item", "model_item", "fault_stop_kind_item"] {
+            assert!(VARIABLES.iter().any(|v| v.name == twin), "{twin}");
+        }
     }
 
     fn instance(resource_dir: Option<PathBuf>) -> Vehicle {

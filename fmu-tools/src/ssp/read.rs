@@ -307,3 +307,126 @@ pub fn run_command(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SSD: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssd:SystemStructureDescription xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription"
+    xmlns:ssc="http://ssp-standard.org/SSP1/SystemStructureCommon"
+    xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+    xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations" version="1.0" name="loop">
+  <ssd:System name="loop">
+    <ssd:Elements>
+      <ssd:Component name="driver" source="resources/Driver.fmu">
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding source="resources/driver.ssv"/>
+          <ssd:ParameterBinding source="resources/ignored.ssv"/>
+        </ssd:ParameterBindings>
+        <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform"><osp:StepSizeHint value="0.025"/></ssc:Annotation></ssd:Annotations>
+      </ssd:Component>
+      <ssd:Component name="vehicle" source="resources/Vehicle.fmu">
+        <ssd:ParameterBindings>
+          <ssd:ParameterBinding>
+            <ssd:ParameterValues>
+              <ssv:ParameterSet version="1.0" name="inline"><ssv:Parameters>
+                <ssv:Parameter name="engine_item"><ssv:Integer value="2"/></ssv:Parameter>
+                <ssv:Parameter name="mass"><ssv:Real value="40000.0"/></ssv:Parameter>
+              </ssv:Parameters></ssv:ParameterSet>
+            </ssd:ParameterValues>
+          </ssd:ParameterBinding>
+        </ssd:ParameterBindings>
+      </ssd:Component>
+    </ssd:Elements>
+    <ssd:Connections>
+      <ssd:Connection startElement="vehicle" startConnector="speed" endElement="driver" endConnector="speed"/>
+    </ssd:Connections>
+  </ssd:System>
+  <ssd:DefaultExperiment startTime="0.0" stopTime="12.5">
+    <ssd:Annotations><ssc:Annotation type="com.opensimulationplatform">
+      <osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="0.01"/></osp:Algorithm>
+    </ssc:Annotation></ssd:Annotations>
+  </ssd:DefaultExperiment>
+</ssd:SystemStructureDescription>
+"#;
+
+    const SSV: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<ssv:ParameterSet xmlns:ssv="http://ssp-standard.org/SSP1/SystemStructureParameterValues" version="1.0" name="initial_values">
+  <ssv:Parameters>
+    <ssv:Parameter name="controller_item"><ssv:Integer value="3"/></ssv:Parameter>
+    <ssv:Parameter name="human_limits"><ssv:Boolean value="true"/></ssv:Parameter>
+    <ssv:Parameter name="model_file"><ssv:String value="a &amp; b.json"/></ssv:Parameter>
+  </ssv:Parameters>
+</ssv:ParameterSet>
+"#;
+
+    fn package() -> tempfile::TempDir {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        std::fs::create_dir_all(dir.path().join("resources")).expect("resources/");
+        std::fs::write(dir.path().join("SystemStructure.ssd"), SSD).expect("the ssd");
+        std::fs::write(dir.path().join("resources/driver.ssv"), SSV).expect("the ssv");
+        dir
+    }
+
+    #[test]
+    fn a_system_is_read_as_libcosim_reads_it() {
+        let dir = package();
+        let system = read(dir.path()).expect("a system");
+        assert_eq!(system.name, "loop");
+        assert_eq!(system.base_step_s, Some(0.01));
+        assert_eq!(system.stop_time_s, Some(12.5));
+        let names: Vec<&str> = system.components.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names, ["driver", "vehicle"]);
+        let driver = &system.components[0];
+        assert_eq!(driver.source, "resources/Driver.fmu");
+        assert_eq!(driver.step_hint_s, Some(0.025));
+        // Only the first binding (the second names a file that does not exist).
+        assert_eq!(
+            driver.parameters,
+            [
+                ("controller_item".to_string(), ParameterValue::Integer(3)),
+                ("human_limits".to_string(), ParameterValue::Boolean(true)),
+                (
+                    "model_file".to_string(),
+                    ParameterValue::Text("a & b.json".into())
+                ),
+            ]
+        );
+        assert_eq!(
+            system.components[1].parameters,
+            [
+                ("engine_item".to_string(), ParameterValue::Integer(2)),
+                ("mass".to_string(), ParameterValue::Real(40000.0)),
+            ]
+        );
+        assert_eq!(
+            system.connections,
+            [(
+                "vehicle".to_string(),
+                "speed".to_string(),
+                "driver".to_string(),
+                "speed".to_string()
+            )]
+        );
+    }
+
+    #[test]
+    fn a_nested_system_is_refused() {
+        let dir = package();
+        let nested = SSD.replace(
+            "<ssd:Component name=\"vehicle\"",
+            "<ssd:System name=\"inner\"/><ssd:Component name=\"vehicle\"",
+        );
+        std::fs::write(dir.path().join("SystemStructure.ssd"), nested).expect("the ssd");
+        let error = read(dir.path()).expect_err("refused");
+        assert!(error.contains("nested systems"), "{error}");
+    }
+
+    #[test]
+    fn a_package_without_a_system_structure_names_the_file() {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let error = read(dir.path()).expect_err("refused");
+        assert!(error.contains("SystemStructure.ssd"), "{error}");
+    }
+}

@@ -209,6 +209,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("ssp")) =>
         {
+            if args.cycle.is_some() || args.controller.is_some() {
+                return Err(
+                    "--cycle and --controller apply to scenarios: an SSP package runs its system \
+                            as it is (export another run with `fmu-tools ssp export --controller`)"
+                        .into(),
+                );
+            }
             fmu_tools::ssp::run_command(&args.scenario, &args.out, args.log_calls.clone())?
         }
         Command::Run(args) => fmu_tools::suite::run_command(&args)?,

@@ -373,7 +373,8 @@ pub fn run_suite(options: &SuiteOptions) -> Result<SuiteReport, ScenarioError> {
 /// `fmu-tools run` arguments.
 #[derive(Debug, Clone, clap::Args)]
 pub struct RunArgs {
-    /// The scenario file (TOML).
+    /// The scenario file (TOML), or an SSP package (`.ssp`, as `fmu-tools ssp export` writes one): its system
+    /// runs as the package says (--cycle and --controller do not apply).
     pub scenario: PathBuf,
     /// Run it against this drive-cycle CSV instead (relative to the current folder); the stop time becomes
     /// the cycle's end.

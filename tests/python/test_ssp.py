@@ -124,3 +124,25 @@ def test_exported_arb_transient_runs_in_ecos_with_the_engine_and_controller_set(
     scenario = our_rmsse_kmh(tmp_path, "mpc")
     print(f"exported ARB transient, 16 L, mpc: RMSSE Ecos {theirs:.3f} km/h, the scenario run {scenario:.3f} km/h")
     assert abs(theirs - scenario) <= 0.05
+
+
+def test_run_of_a_package_refuses_the_scenario_options(exported, tmp_path):
+    ran = subprocess.run(
+        [str(fmu_tools()), "run", str(exported), "--controller", "pid", "--out", str(tmp_path)],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert ran.returncode != 0
+    assert "--controller apply to scenarios" in ran.stderr
+
+
+def test_export_refuses_what_a_package_cannot_carry(tmp_path):
+    # A [[source]] signal has no component to come from.
+    scenario = tmp_path / "with_source.toml"
+    scenario.write_text(SCENARIO.read_text() + '\n[[source]]\ntarget = "vehicle.road_grade"\nconstant = 0.01\n')
+    ran = subprocess.run(
+        [str(fmu_tools()), "ssp", "export", str(scenario), str(tmp_path / "x.ssp"),
+         "--fmu-dir", str(fmu_path("Driver").parent)],
+        capture_output=True, text=True, timeout=120, cwd=REPO_ROOT,
+    )
+    assert ran.returncode != 0
+    assert "[[source]]" in ran.stderr

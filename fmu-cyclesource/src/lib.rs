@@ -41,7 +41,10 @@ impl CycleSource {
     /// points use random access (ten binary searches, no allocation).
     fn update_outputs(&mut self) {
         let Some(cycle) = &self.cycle else { return };
-        let t_s = self.steps as f64 * self.output_step_s;
+        // As the master counts time: whole microseconds, one correctly rounded division, so that the cycle is
+        // read at the very float the master's own sources would use for this instant.
+        let step_us = (self.output_step_s * 1e6).round() as u64;
+        let t_s = (self.steps * step_us) as f64 / 1e6;
         self.speed_mps = cycle.speed_at_cursor(&mut self.cursor, t_s);
         self.grade = cycle.grade_at_cursor(&mut self.cursor, t_s);
         for (k, ahead) in self.ahead_mps.iter_mut().enumerate() {

@@ -11,7 +11,7 @@ driver's pedals reach the vehicle one step later than in our master, which steps
 vehicle the pedals of the driver's sample at t: docs/master.md). The desired speed and its preview are set each
 base step through an override manipulator at the cycle's value at t (our master's sources give the same values)."""
 
-import json
+import csv
 import subprocess
 from pathlib import Path
 
@@ -82,8 +82,7 @@ def osp_system_structure(directory: Path, driver: Path, vehicle: Path, driver_va
 
 
 def libcosim_rmsse_kmh(tmp_path: Path, driver_values: dict, vehicle_values: dict) -> float:
-    """The ARB transient in libcosim: RMSSE over the rows at every 0.02 s from 0 to the cycle's end, as our
-    master's metrics take it."""
+    """The ARB transient in libcosim: RMSSE over the rows at every 0.02 s from 0 to the cycle's end."""
     driver_fmu, vehicle_fmu = fmu_path("Driver"), fmu_path("Vehicle")
     config = osp_system_structure(tmp_path, driver_fmu, vehicle_fmu, driver_values, vehicle_values)
     execution = libcosim_execution.CosimExecution.from_osp_config_file(str(config))
@@ -129,8 +128,12 @@ def our_rmsse_kmh(tmp_path: Path, controller: str) -> float:
         capture_output=True, text=True, timeout=600,
     )
     assert ran.returncode == 0, ran.stderr
-    metrics = next(out.rglob("metrics.json"))
-    return float(json.loads(metrics.read_text())["metrics"]["rmsse_kmh"])
+    # From the trace, as the other masters' figures are taken: the RMS of the error on the rows every 0.02 s (the
+    # metrics' `rmsse_kmh` is that of the J2951 10 Hz smoothed traces, another figure).
+    with open(next(out.rglob("trace.csv")), newline="") as file:
+        rows = list(csv.DictReader(file))
+    error = np.array([float(r["vehicle.speed"]) - float(r["desired_speed"]) for r in rows]) * KMH
+    return float(np.sqrt(np.mean(np.square(error))))
 
 
 def test_integer_twins_are_what_libcosim_sees_of_the_enumerations(tmp_path):

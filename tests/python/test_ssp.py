@@ -1,6 +1,7 @@
 """`fmu-tools ssp export` and `fmu-tools run X.ssp`: the ARB transient (16 L, MPC) exported as an SSP 1.0 package
 runs in libcosim and Ecos (loading the package: SystemStructure.ssd, the FMUs, the .ssv parameter sets, the cycle-source
-FMU) and in our master, and their speed traces agree: RMSSE within 0.05 km/h of each other and of the scenario run.
+FMU) and in our master, and their speed traces agree: RMSSE within 0.05 km/h of each other; through the package our
+master gives the scenario run's figure.
 
 Step orders: libcosim steps every due component from t with the inputs as they were at t (Jacobi); our master
 steps the components in the package's order at each tick, each with the latest outputs (driver, vehicle, cycle:
@@ -100,7 +101,9 @@ def test_exported_arb_transient_runs_alike_in_libcosim_and_our_master(exported, 
           f"km/h, the scenario run {scenario:.3f} km/h")
     assert t_ours[-1] == pytest.approx(t_lib[-1])
     assert abs(theirs - ours) <= 0.05
-    assert abs(ours - scenario) <= 0.05
+    # Through the package our master runs the scenario's very trace: the cycle source is read at the instants the
+    # scenario's sources are, and it steps after the FMUs it feeds.
+    assert ours == pytest.approx(scenario, abs=1e-9)
 
 
 def ecos_rmsse_kmh(ssp: Path) -> float:

@@ -13,6 +13,7 @@ import subprocess
 import zipfile
 from pathlib import Path
 
+import fmpy
 import numpy as np
 import pytest
 
@@ -149,3 +150,25 @@ def test_export_refuses_what_a_package_cannot_carry(tmp_path):
     )
     assert ran.returncode != 0
     assert "[[source]]" in ran.stderr
+
+
+def test_cycle_source_fmu_outputs_the_cycle_in_fmpy_and_in_our_master(tmp_path):
+    # The packaged CycleSource.fmu runs the ARB transient (its resources/cycle.csv) on its own: fmpy and
+    # `fmu-tools simulate` give the cycle, interpolated, and its preview at k x preview_step (0.5 s).
+    fmu = fmu_path("CycleSource")
+    reference = fmpy.simulate_fmu(str(fmu), stop_time=60.0, step_size=0.1, output_interval=0.1)
+    out = tmp_path / "ours.csv"
+    ran = subprocess.run(
+        [str(fmu_tools()), "simulate", str(fmu), "--stop-time", "60", "--step-size", "0.1", "--output-file", str(out)],
+        capture_output=True, text=True, timeout=60,
+    )
+    assert ran.returncode == 0, ran.stderr
+    with open(out, newline="") as file:
+        rows = list(csv.DictReader(file))
+    cycle = read_cycle("arb_transient")
+    t = reference["time"]
+    assert np.max(np.abs(reference["desired_speed"] - cycle.speed_at(t))) < 1e-12
+    assert np.max(np.abs(reference["desired_speed_ahead_10"] - cycle.speed_at(t + 5.0))) < 1e-12
+    for name in ("desired_speed", "desired_speed_ahead_3", "road_grade"):
+        ours = np.array([float(r[name]) for r in rows])
+        assert np.max(np.abs(ours - reference[name])) == 0.0, name

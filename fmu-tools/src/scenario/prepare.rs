@@ -12,12 +12,12 @@ use fmi_host::cosim::{
     VariablePath,
 };
 use fmi_host::fmu::Fmu;
-use fmi_host::model_description::Causality;
+use fmi_host::model_description::{Causality, ModelDescription};
 
 use super::{
     default_controllers, DesiredSpeedSpec, FmuCache, PreparedRun, Roles, RunOverrides, Scenario,
-    ScenarioContext, ScenarioError, CONTROLLER_PARAMETER, DEFAULT_LEAD_IN_ACCELERATION_MPS2,
-    DESIRED_SPEED, ROAD_GRADE,
+    ScenarioContext, ScenarioError, SystemParts, CONTROLLER_PARAMETER,
+    DEFAULT_LEAD_IN_ACCELERATION_MPS2, DESIRED_SPEED, ROAD_GRADE,
 };
 
 impl Scenario {
@@ -32,8 +32,13 @@ impl Scenario {
             Some(list) => Ok(list.iter().cloned().map(Some).collect()),
             None => {
                 let loaded = self.load_fmus(context, fmus)?;
-                if self.controller_path(&loaded)?.is_some() {
-                    Ok(default_controllers().into_iter().map(Some).collect())
+                let controllers = default_controllers();
+                let items: Vec<String> = controllers
+                    .iter()
+                    .map(|run| self.controller_variant(run).controller)
+                    .collect();
+                if self.controller_path(&loaded, &items)?.is_some() {
+                    Ok(controllers.into_iter().map(Some).collect())
                 } else {
                     Ok(vec![None])
                 }
@@ -60,8 +65,14 @@ impl Scenario {
             .collect()
     }
 
-    /// The `fmu.parameter` that selects the controller, if any FMU has it.
-    fn controller_path(&self, loaded: &[Fmu]) -> Result<Option<VariablePath>, ScenarioError> {
+    /// The `fmu.parameter` that selects the controller: `controller_parameter`, else the first FMU whose
+    /// `controller` parameter is an enumeration with all of `items` (an FMU of someone else's with a parameter of
+    /// that name, an Integer or other items, is left alone).
+    fn controller_path(
+        &self,
+        loaded: &[Fmu],
+        items: &[String],
+    ) -> Result<Option<VariablePath>, ScenarioError> {
         if let Some(text) = &self.controller_parameter {
             return text
                 .parse()
@@ -69,10 +80,8 @@ impl Scenario {
                 .map_err(|e: CosimError| self.invalid(e.to_string()));
         }
         Ok(self.fmus.iter().zip(loaded).find_map(|(spec, fmu)| {
-            fmu.model_description()
-                .variable(CONTROLLER_PARAMETER)
-                .filter(|v| v.causality == Causality::Parameter)
-                .map(|_| VariablePath::new(&spec.name, CONTROLLER_PARAMETER))
+            offers_controllers(fmu.model_description(), items)
+                .then(|| VariablePath::new(&spec.name, CONTROLLER_PARAMETER))
         }))
     }
 
@@ -147,6 +156,58 @@ impl Scenario {
         })
     }
 
+    /// The run with `controller` as a system of FMUs only, for an export (`fmu-tools ssp export`): the
+    /// participants with their parameters (faults and the controller's item included), the connections, and
+    /// the desired-speed cycle with the inputs it and its grade feed, to be fed by a cycle-source FMU. `Err` for
+    /// what such a system cannot carry: `[[source]]` signals, signal faults, a grade other than the cycle's.
+    pub fn system_parts(
+        &self,
+        context: &ScenarioContext,
+        fmus: &FmuCache,
+        controller: Option<&str>,
+    ) -> Result<SystemParts, ScenarioError> {
+        if !self.sources.is_empty() || !self.signal_faults.is_empty() {
+            return Err(self.invalid(
+                "[[source]] signals and [[signal_fault]]s have no counterpart in an exported system: only the \
+                 desired-speed cycle and its grade are fed (by the cycle-source FMU)",
+            ));
+        }
+        if self
+            .grade
+            .as_ref()
+            .is_some_and(|g| g.constant.is_some() || g.steps.is_some() || g.cycle.is_some())
+        {
+            return Err(self.invalid(
+                "[grade] other than the desired-speed cycle's own grade cannot be exported (the cycle-source \
+                 FMU outputs the grade of the cycle it reads)",
+            ));
+        }
+        let loaded = self.load_fmus(context, fmus)?;
+        let mut participants = self.participants(&loaded);
+        self.set_faults(&mut participants);
+        if let Some(run) = controller {
+            self.select_controller(&loaded, &mut participants, run)?;
+        }
+        let connections = self.parsed_connections()?;
+        let cycle = self.desired_speed_cycle(context)?;
+        let (mut desired_speed_feeds, mut grade_feeds) = (Vec::new(), Vec::new());
+        if let (Some(cycle), Some(spec)) = (&cycle, &self.desired_speed) {
+            desired_speed_feeds = self.desired_speed_source(spec, cycle, &participants)?.feeds;
+        }
+        if let Some(grade) = self.grade_source(context, cycle.as_ref(), &participants)? {
+            grade_feeds = grade.feeds;
+        }
+        let stop_time_s = self.stop_time_s(cycle.as_deref())?;
+        Ok(SystemParts {
+            participants,
+            connections,
+            cycle,
+            desired_speed_feeds,
+            grade_feeds,
+            stop_time_s,
+        })
+    }
+
     /// A master error, as this scenario's error.
     fn cosim_error(&self, source: CosimError) -> ScenarioError {
         ScenarioError::Cosim {
@@ -197,12 +258,30 @@ impl Scenario {
     ) -> Result<(), ScenarioError> {
         let variant = self.controller_variant(run);
         let item = variant.controller.as_str();
-        let path = self.controller_path(loaded)?.ok_or_else(|| {
-            self.invalid(format!(
-                "controller {item:?} asked for, but no FMU has a `{CONTROLLER_PARAMETER}` parameter \
-                 (set `controller_parameter`, or `controllers = []`)"
-            ))
-        })?;
+        let path = self
+            .controller_path(loaded, std::slice::from_ref(&variant.controller))?
+            .ok_or_else(|| {
+                // Name the items there are, where an FMU has a `controller` enumeration without this one.
+                let offered: Vec<String> = loaded
+                    .iter()
+                    .filter_map(|fmu| {
+                        let description = fmu.model_description();
+                        let variable = description.variable(CONTROLLER_PARAMETER)?;
+                        let items = description.enumeration_items(variable)?;
+                        Some(items.iter().map(|i| i.name.clone()).collect::<Vec<_>>().join(", "))
+                    })
+                    .collect();
+                let items = if offered.is_empty() {
+                    String::new()
+                } else {
+                    format!("; its items: {}", offered.join("; "))
+                };
+                self.invalid(format!(
+                    "controller {item:?} asked for, but no FMU has a `{CONTROLLER_PARAMETER}` parameter that \
+                     is an enumeration with the item {item:?}{items} (set `controller_parameter`, or \
+                     `controllers = []`)"
+                ))
+            })?;
         let participant = participants
             .iter_mut()
             .find(|p| p.name == path.participant)
@@ -457,6 +536,20 @@ impl Scenario {
     }
 }
 
+/// Whether the FMU's `controller` parameter is an enumeration with every one of `items`.
+fn offers_controllers(description: &ModelDescription, items: &[String]) -> bool {
+    let Some(variable) = description
+        .variable(CONTROLLER_PARAMETER)
+        .filter(|v| v.causality == Causality::Parameter)
+    else {
+        return false;
+    };
+    let choices = description.enumeration_items(variable).unwrap_or(&[]);
+    items
+        .iter()
+        .all(|item| choices.iter().any(|choice| choice.name == *item))
+}
+
 /// The parameters of the FMU with the `speed` output that the J2951 road load needs (`mass`, `drag_area`,
 /// `rolling_resistance`, `air_density`), as they will be in the run.
 fn road_load_parameters(
@@ -593,5 +686,36 @@ pub fn cycle_grade(cycle: Arc<DriveCycle>) -> Signal {
     Signal::Function {
         name: format!("{} grade", cycle.name),
         function: Arc::new(Grade(cycle)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn description(controller: &str) -> ModelDescription {
+        ModelDescription::parse(&format!(
+            r#"<fmiModelDescription fmiVersion="2.0" modelName="M" guid="{{1}}">
+  <CoSimulation modelIdentifier="M"/>
+  <TypeDefinitions>
+    <SimpleType name="Controller"><Enumeration><Item name="pid" value="1"/><Item name="mpc" value="2"/></Enumeration></SimpleType>
+  </TypeDefinitions>
+  <ModelVariables>
+    <ScalarVariable name="controller" valueReference="1" causality="parameter" variability="fixed">{controller}</ScalarVariable>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn only_a_controller_enumeration_with_the_items_is_taken() {
+        let enumeration = description(r#"<Enumeration declaredType="Controller" start="1"/>"#);
+        let integer = description(r#"<Integer start="1"/>"#);
+        let items = |names: &[&str]| names.iter().map(|n| n.to_string()).collect::<Vec<_>>();
+        assert!(offers_controllers(&enumeration, &items(&["pid", "mpc"])));
+        assert!(!offers_controllers(&enumeration, &items(&["pid", "pi_ff"])));
+        assert!(!offers_controllers(&integer, &items(&["pid"])));
     }
 }

@@ -73,6 +73,48 @@ pub struct OutsideFullAccelerator {
     /// IWR on the other points \[%\]; `None` when the target has no inertial work there.
     pub iwr_pct: Option<f64>,
 }
+/// The largest acceleration and deceleration of one speed trace, on its J2951 processed 10 Hz points:
+/// `a_i = (V_{i+1} - V_{i-1}) / 0.2` as in the ratings (so gear-shift jolts shorter than the smoothing's ±0.4 s
+/// are spread, as a driver feels them, and a step of the target reads as what it asks of the vehicle).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct AccelerationPeaks {
+    /// Largest acceleration \[m/s²\] (0 if the speed never rises).
+    pub max_acceleration_mps2: f64,
+    /// When it occurs (first time) \[s\]; `None` if the speed never rises.
+    pub max_acceleration_at_s: Option<f64>,
+    /// Largest deceleration, as a positive number \[m/s²\] (0 if the speed never falls).
+    pub max_deceleration_mps2: f64,
+    /// When it occurs (first time) \[s\]; `None` if the speed never falls.
+    pub max_deceleration_at_s: Option<f64>,
+}
+
+/// What the target asks and what the vehicle did: the acceleration peaks of both J2951 processed traces.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct Accelerations {
+    /// Of the desired speed (what the cycle commands).
+    pub target: AccelerationPeaks,
+    /// Of the driven speed (what the driver achieved).
+    pub driven: AccelerationPeaks,
+}
+
+/// The acceleration peaks of a processed 10 Hz trace whose first point is at `start_s`.
+pub(super) fn acceleration_peaks(start_s: f64, speed_mps: &[f64]) -> AccelerationPeaks {
+    let mut peaks = AccelerationPeaks::default();
+    for i in 1..speed_mps.len().saturating_sub(1) {
+        let acceleration_mps2 = (speed_mps[i + 1] - speed_mps[i - 1]) / (2.0 * J2951_PERIOD_S);
+        let t_s = start_s + i as f64 * J2951_PERIOD_S;
+        if acceleration_mps2 > peaks.max_acceleration_mps2 {
+            peaks.max_acceleration_mps2 = acceleration_mps2;
+            peaks.max_acceleration_at_s = Some(t_s);
+        }
+        if -acceleration_mps2 > peaks.max_deceleration_mps2 {
+            peaks.max_deceleration_mps2 = -acceleration_mps2;
+            peaks.max_deceleration_at_s = Some(t_s);
+        }
+    }
+    peaks
+}
+
 /// The J2951 ratings and the RMSSE on the processed 10 Hz traces \[m/s\].
 pub(super) fn j2951_ratings(
     target_mps: &[f64],

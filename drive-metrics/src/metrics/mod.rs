@@ -17,18 +17,22 @@ mod pedals;
 mod steps;
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_calm_pedals;
 
 use std::fmt;
 
 use serde::Serialize;
 
 pub use band::{speed_band, BandEvent, BandSide, BandViolations, SpeedBand};
-pub use j2951::{J2951Ratings, J2951Totals, OutsideFullAccelerator};
-pub use pedals::PedalMetrics;
+pub use j2951::{
+    AccelerationPeaks, Accelerations, J2951Ratings, J2951Totals, OutsideFullAccelerator,
+};
+pub use pedals::{PedalMetrics, PedalPumping, SteadyCruiseBraking};
 pub use steps::StepResponse;
 
 use band::band_violations;
-use j2951::{j2951_ratings, j2951_speeds, outside_full_accelerator};
+use j2951::{acceleration_peaks, j2951_ratings, j2951_speeds, outside_full_accelerator};
 use pedals::pedal_metrics;
 use steps::step_responses;
 
@@ -55,10 +59,13 @@ pub struct Trace {
     pub gear: Vec<f64>,
     /// Distance driven \[m\], when the vehicle reports it; otherwise the driven speed is integrated.
     pub distance_m: Option<Vec<f64>>,
+    /// Road grade as a fraction (0.01 = 1 % uphill), when recorded; without it the road counts as flat (as for a
+    /// vehicle whose `road_grade` input is not fed).
+    pub grade: Option<Vec<f64>>,
 }
 
 impl Trace {
-    /// An empty trace with room for `samples` samples in each vector (without a distance column).
+    /// An empty trace with room for `samples` samples in each vector (without distance and grade columns).
     pub fn with_capacity(samples: usize) -> Self {
         Self {
             time_s: Vec::with_capacity(samples),
@@ -68,6 +75,7 @@ impl Trace {
             brake_pct: Vec::with_capacity(samples),
             gear: Vec::with_capacity(samples),
             distance_m: None,
+            grade: None,
         }
     }
 
@@ -98,6 +106,9 @@ impl Trace {
         ];
         if let Some(distance_m) = &self.distance_m {
             columns.push(("distance_m", distance_m));
+        }
+        if let Some(grade) = &self.grade {
+            columns.push(("grade", grade));
         }
         for (column, values) in columns {
             if values.len() != n {
@@ -241,6 +252,46 @@ pub struct MetricSettings {
     /// Dead band of a pedal reversal \[%\]: a change of direction counts only after the pedal has moved back this
     /// far from its last extreme; default 1.0 (issue 4 brief).
     pub pedal_reversal_dead_band_pct: f64,
+    /// Pedal pumping: a reversal counts when the pedal moves more than this between two successive turning points
+    /// \[%\]; default 2.0 (issue 12: "reversals larger than 2 % of travel").
+    pub pumping_reversal_min_pct: f64,
+    /// Pedal pumping: the length of the window in which reversals are counted \[s\]; default 10.0 (issue 12).
+    pub pumping_window_s: f64,
+    /// Steady cruise: the desired speed's slope between two samples stays below this \[m/s²\]; default 0.05
+    /// (issue 12).
+    pub steady_slope_max_mps2: f64,
+    /// Steady cruise: how long the desired speed must have been steady (and the road flat) before a sample counts
+    /// \[s\]; default 20.0 (issue 12). The first this-many seconds of every stretch are its run-in.
+    pub steady_hold_s: f64,
+    /// Steady cruise: how long the desired speed must stay steady (and the road flat) after a sample for it to
+    /// count \[s\]; default 5.0 (the driver's preview reach, 10 points × 0.5 s: a brake ahead of a slow-down it
+    /// can see is anticipation, measured as the first action on the step, not braking at cruise).
+    pub steady_ahead_s: f64,
+    /// Steady cruise: the road counts as flat while |grade| is at most this (a fraction); default 0.005 (model
+    /// choice: a 40 t truck at 85 km/h coasts against about 4 kN of road load, 1 % of its weight, plus its engine
+    /// braking, so on half of that it never needs the service brake).
+    pub flat_grade_max: f64,
+    /// Steady cruise: the desired speed is at least this \[km/h\]; default 5.0 (model choice: a steady 0 is a stop,
+    /// held on the brake, and below walking pace a truck is creeping into or out of one).
+    pub cruise_min_speed_kmh: f64,
+    /// A brake application is a press from released (at or below `pedal_pressed_pct`) that goes above this
+    /// \[%\] before the pedal is released again; default 1.0 (model choice: 0.05 m/s² with the 5 m/s² of a full
+    /// service brake, the steady-slope limit; lighter touches are invisible on a plot and leave the speed alone).
+    pub brake_application_pct: f64,
+    /// First action on a step: the pedal effort (accelerator minus brake) must leave the band it kept before the
+    /// step by more than this \[%\]; default 2.0 (the pumping reversal size: the smallest deliberate pedal move).
+    pub action_threshold_pct: f64,
+    /// First action on a step: the band is the effort's range over this span of the old plateau \[s\]; default
+    /// 2.0 (model choice: a few of the corrections a driver makes while holding a speed).
+    pub action_baseline_s: f64,
+    /// First action on a step: the search for it starts this long before the step (after the band's span, and
+    /// no earlier than the old plateau's start plus that span) \[s\]; default 10.0 (model choice: twice the
+    /// driver's 5 s preview, so any action on what it previews lies inside).
+    pub action_search_s: f64,
+    /// First action on a step: a return of the effort into its band shorter than this does not end the action
+    /// \[s\]; default 1.0 (model choice: a pedal pumped through its rest and pressed again within a second, about
+    /// a reaction time plus a foot movement, is one action, not a second decision).
+    pub action_gap_s: f64,
 }
 
 impl Default for MetricSettings {
@@ -264,6 +315,18 @@ impl Default for MetricSettings {
             steady_state_window_s: 5.0,
             pedal_pressed_pct: 0.0,
             pedal_reversal_dead_band_pct: 1.0,
+            pumping_reversal_min_pct: 2.0,
+            pumping_window_s: 10.0,
+            steady_slope_max_mps2: 0.05,
+            steady_hold_s: 20.0,
+            steady_ahead_s: 5.0,
+            flat_grade_max: 0.005,
+            cruise_min_speed_kmh: 5.0,
+            brake_application_pct: 1.0,
+            action_threshold_pct: 2.0,
+            action_baseline_s: 2.0,
+            action_search_s: 10.0,
+            action_gap_s: 1.0,
         }
     }
 }
@@ -336,6 +399,43 @@ impl MetricSettings {
             0.0,
             100.0,
         )?;
+        check(
+            "pumping_reversal_min_pct",
+            self.pumping_reversal_min_pct,
+            0.0,
+            100.0,
+        )?;
+        check("pumping_window_s", self.pumping_window_s, tiny, 3600.0)?;
+        check(
+            "steady_slope_max_mps2",
+            self.steady_slope_max_mps2,
+            tiny,
+            10.0,
+        )?;
+        check("steady_hold_s", self.steady_hold_s, 0.0, 3600.0)?;
+        check("steady_ahead_s", self.steady_ahead_s, 0.0, 3600.0)?;
+        check("flat_grade_max", self.flat_grade_max, 0.0, 1.0)?;
+        check(
+            "cruise_min_speed_kmh",
+            self.cruise_min_speed_kmh,
+            0.0,
+            500.0,
+        )?;
+        check(
+            "brake_application_pct",
+            self.brake_application_pct,
+            self.pedal_pressed_pct,
+            100.0,
+        )?;
+        check(
+            "action_threshold_pct",
+            self.action_threshold_pct,
+            0.0,
+            100.0,
+        )?;
+        check("action_baseline_s", self.action_baseline_s, 0.0, 3600.0)?;
+        check("action_search_s", self.action_search_s, 0.0, 3600.0)?;
+        check("action_gap_s", self.action_gap_s, 0.0, 3600.0)?;
         if self.settling_band_fraction == 0.0 && self.settling_band_min_kmh == 0.0 {
             return Err(ParamError {
                 parameter: "settling_band_min_kmh",
@@ -372,6 +472,8 @@ pub struct Metrics {
     pub j2951: J2951Ratings,
     /// RMSSE and IWR outside the time at full accelerator; `None` when the accelerator never reaches it.
     pub outside_full_accelerator: Option<OutsideFullAccelerator>,
+    /// Largest acceleration and deceleration of the target and of the driven speed, on the J2951 traces.
+    pub accelerations: Accelerations,
     /// Step-response figures, one per detected step of the desired speed (empty for a road cycle).
     pub steps: Vec<StepResponse>,
     /// Human-likeness of the pedal work.
@@ -433,6 +535,10 @@ impl Metrics {
                 &driven_mps,
                 settings,
             ),
+            accelerations: Accelerations {
+                target: acceleration_peaks(trace.time_s[0], &target_mps),
+                driven: acceleration_peaks(trace.time_s[0], &driven_mps),
+            },
             steps: step_responses(trace, settings),
             pedals: pedal_metrics(trace, settings, per_km),
             gear_changes: trace

@@ -30,6 +30,18 @@ pub struct StepResponse {
     pub settling_time_s: Option<f64>,
     /// Mean speed error (driven - desired) over the last `steady_state_window_s` of the window \[km/h\].
     pub steady_state_error_kmh: f64,
+    /// When the driver first acts on the step, relative to the step time \[s\] (negative: before the step, on
+    /// the preview); `None` when no action is attributable to it.
+    ///
+    /// The action is read on the pedal effort, accelerator minus brake \[%\]. Its band is the effort's range
+    /// over `action_baseline_s` of the old plateau, ending where the search starts: `action_search_s` before the
+    /// step, or later on a plateau shorter than both. The response is under way at the first sample after that
+    /// at which the driven speed has covered 10 % of the step (as for the rise time), else at the window's end.
+    /// The first action is the start of the excursion of the effort beyond the band, by more than
+    /// `action_threshold_pct` on the step's side (up for a step up), that lasts until the response is under way,
+    /// returns into the band shorter than `action_gap_s` not ending it: the pedal movement that leads into the
+    /// response, whichever pedal makes it.
+    pub first_action_s: Option<f64>,
 }
 /// A stretch of samples `first..=last` at a constant desired speed.
 struct Plateau {
@@ -138,5 +150,62 @@ fn step_response(
         overshoot_pct: overshoot_mps / size_mps * 100.0,
         settling_time_s,
         steady_state_error_kmh: sum / count.max(1) as f64 * KMH_PER_MPS,
+        first_action_s: first_action_s(trace, settings, old, end, direction, &progress),
     }
+}
+
+/// The first action on the step from plateau `old` (see [`StepResponse::first_action_s`]); `end` is the last
+/// sample of the step's window, `direction` the step's sign (+1 up) and `progress` the driven speed's progress
+/// through the step (0 at the old level, 1 at the new one).
+fn first_action_s(
+    trace: &Trace,
+    settings: &MetricSettings,
+    old: &Plateau,
+    end: usize,
+    direction: f64,
+    progress: &dyn Fn(usize) -> f64,
+) -> Option<f64> {
+    let time_s = &trace.time_s;
+    let effort = |i: usize| trace.accelerator_pct[i] - trace.brake_pct[i];
+    let step_s = time_s[old.last];
+    let plateau_start_s = time_s[old.first];
+    let search_from_s = (step_s - settings.action_search_s)
+        .max(plateau_start_s + settings.action_baseline_s)
+        .min(step_s);
+    let baseline_from_s = (search_from_s - settings.action_baseline_s).max(plateau_start_s);
+    // Samples old.first..search_start are before the search; the band is taken over those in the baseline span.
+    let search_start = old.first
+        + time_s[old.first..=old.last].partition_point(|&t| t <= search_from_s + TIME_EPS_S);
+    let (low, high) = (old.first..search_start)
+        .filter(|&i| time_s[i] >= baseline_from_s - TIME_EPS_S)
+        .map(effort)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(low, high), e| {
+            (low.min(e), high.max(e))
+        });
+    if low > high || search_start > end {
+        return None;
+    }
+    let beyond = |i: usize| {
+        if direction > 0.0 {
+            effort(i) > high + settings.action_threshold_pct
+        } else {
+            effort(i) < low - settings.action_threshold_pct
+        }
+    };
+    let response = (search_start..=end)
+        .find(|&i| progress(i) >= 0.1)
+        .unwrap_or(end);
+    if !beyond(response) {
+        return None;
+    }
+    // Back from the response to the start of its excursion, across short returns into the band.
+    let mut first = response;
+    for i in (search_start..response).rev() {
+        if beyond(i) {
+            first = i;
+        } else if time_s[first] - time_s[i] >= settings.action_gap_s - TIME_EPS_S {
+            break;
+        }
+    }
+    Some(time_s[first] - step_s)
 }

@@ -4,7 +4,7 @@ use crate::cycle::DriveCycle;
 const DT_S: f64 = 0.01;
 
 /// A trace sampled every 10 ms over `duration_s`, each signal a function of time; gear 12 throughout.
-fn trace(
+pub(super) fn trace(
     duration_s: f64,
     desired_mps: impl Fn(f64) -> f64,
     driven_mps: impl Fn(f64) -> f64,
@@ -25,7 +25,7 @@ fn trace(
     trace
 }
 
-fn compute(trace: &Trace) -> Metrics {
+pub(super) fn compute(trace: &Trace) -> Metrics {
     Metrics::compute(trace, &MetricSettings::default()).unwrap()
 }
 

@@ -16,14 +16,17 @@ use fmi_host::cosim::{ColumnKind, Recording, RunStats};
 
 pub use plot::{plot_comparison, plot_font, plot_run, PlotOptions, FONT_PATH};
 pub use tables::{
-    band_check, full_accelerator_table, markdown_report, markdown_table, speed_summary, table_rows,
-    text_table, verdicts, BandCheck, TABLE_HEADER,
+    band_check, calm_pedal_misses, full_accelerator_table, markdown_report, markdown_table,
+    speed_summary, table_rows, text_table, verdicts, BandCheck, TABLE_HEADER,
 };
 
 /// RMSSE acceptance band: below this \[km/h\] (WLTP figure as commonly cited, drive-quality-metrics.md).
 pub const RMSSE_LIMIT_KMH: f64 = 1.3;
 /// IWR acceptance band \[%\]: within `IWR_BAND_PCT.0 ..= IWR_BAND_PCT.1` (drive-quality-metrics.md).
 pub const IWR_BAND_PCT: (f64, f64) = (-2.0, 4.0);
+
+/// Pedal pumping target: at most this many reversals beyond 2 % of travel in any 10 s, per pedal (issue 12).
+pub const PUMPING_LIMIT_PER_WINDOW: usize = 4;
 
 /// km/h per m/s.
 const KMH_PER_MPS: f64 = 3.6;
@@ -60,6 +63,11 @@ pub fn metrics_trace(recording: &Recording, roles: &Roles) -> Result<Trace, Stri
             .map(<[f64]>::to_vec)
             .ok_or_else(|| format!("no recorded column for the {what}"))
     };
+    let optional = |role: &Option<String>| {
+        role.as_deref()
+            .and_then(|name| recording.column(name))
+            .map(<[f64]>::to_vec)
+    };
     Ok(Trace {
         time_s: recording.time_s().to_vec(),
         desired_speed_mps: column(&roles.desired_speed, "desired speed")?,
@@ -67,11 +75,8 @@ pub fn metrics_trace(recording: &Recording, roles: &Roles) -> Result<Trace, Stri
         accelerator_pct: column(&roles.accelerator, "accelerator pedal")?,
         brake_pct: column(&roles.brake, "brake pedal")?,
         gear: column(&roles.gear, "gear")?,
-        distance_m: roles
-            .distance
-            .as_deref()
-            .and_then(|name| recording.column(name))
-            .map(<[f64]>::to_vec),
+        distance_m: optional(&roles.distance),
+        grade: optional(&roles.grade),
     })
 }
 
@@ -88,6 +93,7 @@ pub fn trace_from(trace: &Trace, start_s: f64) -> Trace {
         brake_pct: tail(&trace.brake_pct),
         gear: tail(&trace.gear),
         distance_m: trace.distance_m.as_ref().map(tail),
+        grade: trace.grade.as_ref().map(tail),
     }
 }
 

@@ -461,6 +461,7 @@ mod tests {
                 .collect(),
             gear: time_s.iter().map(|t| 2.0 + (t / 10.0).floor()).collect(),
             distance_m: None,
+            grade: None,
             time_s,
         }
     }

@@ -4,9 +4,13 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use drive_metrics::metrics::Metrics;
+use drive_metrics::metrics::{AccelerationPeaks, MetricSettings, Metrics, PedalPumping};
 
-use super::{RunSummary, IWR_BAND_PCT, RMSSE_LIMIT_KMH};
+use super::{RunSummary, IWR_BAND_PCT, PUMPING_LIMIT_PER_WINDOW, RMSSE_LIMIT_KMH};
+use crate::scenario::PI_FF_HUMAN;
+
+/// The controller item of the MPC, judged against [`PI_FF_HUMAN`] for its pedal reversals.
+const MPC: &str = "mpc";
 
 /// The largest of the four pedal rates \[%/s\].
 fn max_pedal_rate(metrics: &Metrics) -> f64 {
@@ -26,8 +30,8 @@ fn number(value: Option<f64>, decimals: usize) -> String {
     }
 }
 
-/// The column headers of [`table_rows`].
-pub const TABLE_HEADER: [&str; 15] = [
+/// The column headers of [`table_rows`] (issue 12's pedal figures appended after the earlier columns).
+pub const TABLE_HEADER: [&str; 19] = [
     "scenario",
     "controller",
     "status",
@@ -43,10 +47,14 @@ pub const TABLE_HEADER: [&str; 15] = [
     "reversals/km",
     "RTF",
     "reads+writes/s",
+    "acc. pumping /10 s",
+    "brake pumping /10 s",
+    "cruise km",
+    "cruise brakes/km",
 ];
 
 /// One row of the table per run.
-pub fn table_rows(runs: &[RunSummary]) -> Vec<[String; 15]> {
+pub fn table_rows(runs: &[RunSummary]) -> Vec<[String; 19]> {
     runs.iter()
         .map(|run| {
             let m = run.metrics.as_ref();
@@ -75,6 +83,17 @@ pub fn table_rows(runs: &[RunSummary]) -> Vec<[String; 15]> {
                 number(
                     run.stats.as_ref().map(|s| s.reads_per_s + s.writes_per_s),
                     0,
+                ),
+                m.map_or("-".into(), |m| {
+                    m.pedals.accelerator_pumping.max_reversals.to_string()
+                }),
+                m.map_or("-".into(), |m| {
+                    m.pedals.brake_pumping.max_reversals.to_string()
+                }),
+                number(m.map(|m| m.pedals.steady_cruise.distance_km), 1),
+                number(
+                    m.and_then(|m| m.pedals.steady_cruise.brake_applications_per_km),
+                    2,
                 ),
             ]
         })
@@ -309,6 +328,207 @@ pub fn speed_summary(runs: &[RunSummary]) -> Option<String> {
     Some(text)
 }
 
+/// `value` with a sign, for times relative to an event; `-` when there is none.
+fn signed(value: Option<f64>, decimals: usize) -> String {
+    value.map_or("-".to_string(), |v| format!("{v:+.decimals$}"))
+}
+
+/// One pedal's pumping in words.
+fn pumping_words(pumping: &PedalPumping) -> String {
+    match pumping.window_start_s {
+        Some(start_s) => format!("{} from {start_s:.1} s", pumping.max_reversals),
+        None => "0".to_string(),
+    }
+}
+
+/// One trace's acceleration peaks in words.
+fn peaks_words(peaks: &AccelerationPeaks) -> String {
+    let at = |t: Option<f64>| t.map_or(String::new(), |t| format!(" at {t:.1} s"));
+    format!(
+        "+{:.2} m/s²{} / -{:.2} m/s²{}",
+        peaks.max_acceleration_mps2,
+        at(peaks.max_acceleration_at_s),
+        peaks.max_deceleration_mps2,
+        at(peaks.max_deceleration_at_s)
+    )
+}
+
+/// A run's pumping, steady-cruise braking and acceleration peaks, for its section of the report (the thresholds
+/// are the suite's, the defaults of [`MetricSettings`]).
+fn calm_pedal_lines(metrics: &Metrics) -> String {
+    let settings = MetricSettings::default();
+    let pedals = &metrics.pedals;
+    let cruise = &pedals.steady_cruise;
+    let cruise_words = match cruise.brake_applications_per_km {
+        Some(per_km) => format!(
+            "{:.2} km in {:.0} s, {} brake applications ({per_km:.2}/km)",
+            cruise.distance_km, cruise.duration_s, cruise.brake_applications
+        ),
+        None => "none".to_string(),
+    };
+    format!(
+        "\nPumping (most reversals beyond {} % in {} s): accelerator {}, brake {}. Steady cruise on a flat road \
+         (desired speed steady for {} s{}): {cruise_words}.\n\nLargest acceleration / deceleration on the J2951 \
+         smoothed traces: driven {}; target {}.\n",
+        settings.pumping_reversal_min_pct,
+        settings.pumping_window_s,
+        pumping_words(&pedals.accelerator_pumping),
+        pumping_words(&pedals.brake_pumping),
+        settings.steady_hold_s,
+        if cruise.grade_recorded {
+            ""
+        } else {
+            ", grade not recorded: taken as flat"
+        },
+        peaks_words(&metrics.accelerations.driven),
+        peaks_words(&metrics.accelerations.target)
+    )
+}
+
+/// Whether the pumping target is waived for a run: a fault scenario (its name says `fault`, as every fault
+/// scenario of the suite is named, or it sets faults).
+fn is_fault_run(run: &RunSummary) -> bool {
+    run.scenario.contains("fault") || !run.faults.is_empty()
+}
+
+/// Issue 12's calm-pedal targets and the runs that miss them: pumping at most [`PUMPING_LIMIT_PER_WINDOW`] per
+/// pedal outside fault scenarios, no brake application at steady cruise on a flat road, and per scenario the
+/// MPC's reversals per km no higher than the PI + FF human's, with the lowest RMSSE still the MPC's.
+pub fn calm_pedal_misses(runs: &[RunSummary]) -> String {
+    let settings = MetricSettings::default();
+    let with_metrics: Vec<(&RunSummary, &Metrics)> = runs
+        .iter()
+        .filter_map(|run| run.metrics.as_ref().map(|m| (run, m)))
+        .collect();
+    let label = |run: &RunSummary| format!("{}/{}", run.scenario, run.controller_name());
+    let pumping = |run: &RunSummary, m: &Metrics| {
+        let pedals = [
+            ("accelerator", &m.pedals.accelerator_pumping),
+            ("brake", &m.pedals.brake_pumping),
+        ];
+        let over: Vec<String> = pedals
+            .iter()
+            .filter(|(_, p)| p.max_reversals > PUMPING_LIMIT_PER_WINDOW)
+            .map(|(name, p)| format!("{name} {}", pumping_words(p)))
+            .collect();
+        (!over.is_empty()).then(|| format!("{} ({})", label(run), over.join(", ")))
+    };
+    let pumping_misses: Vec<String> = with_metrics
+        .iter()
+        .filter(|(run, _)| !is_fault_run(run))
+        .filter_map(|(run, m)| pumping(run, m))
+        .collect();
+    let pumping_in_faults: Vec<String> = with_metrics
+        .iter()
+        .filter(|(run, _)| is_fault_run(run))
+        .filter_map(|(run, m)| pumping(run, m))
+        .collect();
+    let cruise_misses: Vec<String> = with_metrics
+        .iter()
+        .filter(|(_, m)| m.pedals.steady_cruise.brake_applications > 0)
+        .map(|(run, m)| {
+            let cruise = &m.pedals.steady_cruise;
+            format!(
+                "{} ({} in {:.2} km, {}/km)",
+                label(run),
+                cruise.brake_applications,
+                cruise.distance_km,
+                number(cruise.brake_applications_per_km, 2)
+            )
+        })
+        .collect();
+    let mut reversal_misses = Vec::new();
+    let mut rmsse_misses = Vec::new();
+    let mut scenarios: Vec<&str> = Vec::new();
+    for (run, _) in &with_metrics {
+        if !scenarios.contains(&run.scenario.as_str()) {
+            scenarios.push(&run.scenario);
+        }
+    }
+    for scenario in scenarios {
+        let of = |controller: &str| {
+            with_metrics
+                .iter()
+                .find(|(run, _)| run.scenario == scenario && run.controller_name() == controller)
+                .map(|(_, m)| *m)
+        };
+        let (Some(mpc), Some(human)) = (of(MPC), of(PI_FF_HUMAN)) else {
+            continue;
+        };
+        if let (Some(mpc_per_km), Some(human_per_km)) = (
+            mpc.pedals.pedal_reversals_per_km,
+            human.pedals.pedal_reversals_per_km,
+        ) {
+            if mpc_per_km > human_per_km {
+                reversal_misses.push(format!(
+                    "{scenario} ({MPC} {mpc_per_km:.1}, {PI_FF_HUMAN} {human_per_km:.1})"
+                ));
+            }
+        }
+        let best = with_metrics
+            .iter()
+            .filter(|(run, m)| run.scenario == scenario && m.rmsse_kmh.is_finite())
+            .min_by(|a, b| a.1.rmsse_kmh.total_cmp(&b.1.rmsse_kmh));
+        if let Some((run, m)) = best.filter(|(run, _)| run.controller_name() != MPC) {
+            rmsse_misses.push(format!(
+                "{scenario} (best {} {:.2}, {MPC} {:.2} km/h)",
+                run.controller_name(),
+                m.rmsse_kmh,
+                mpc.rmsse_kmh
+            ));
+        }
+    }
+    let list = |items: &[String]| {
+        if items.is_empty() {
+            "none".to_string()
+        } else {
+            items.join("; ")
+        }
+    };
+    let mut text = String::new();
+    let _ = writeln!(
+        text,
+        "\n## Calm pedals\n\nIssue 12's targets: at most {PUMPING_LIMIT_PER_WINDOW} reversals beyond {} % of \
+         travel in any {} s per pedal outside fault scenarios (named `fault`, or setting faults); no brake \
+         application at steady cruise on a flat road (desired speed at least {} km/h with a slope below {} m/s² \
+         for {} s, |grade| at most {}); the {MPC}'s pedal reversals per km no higher than the {PI_FF_HUMAN}'s, \
+         with the lowest RMSSE still the {MPC}'s. Runs that miss them:\n",
+        settings.pumping_reversal_min_pct,
+        settings.pumping_window_s,
+        settings.cruise_min_speed_kmh,
+        settings.steady_slope_max_mps2,
+        settings.steady_hold_s,
+        settings.flat_grade_max
+    );
+    let _ = writeln!(
+        text,
+        "- pumping over {PUMPING_LIMIT_PER_WINDOW} per {} s: {}",
+        settings.pumping_window_s,
+        list(&pumping_misses)
+    );
+    let _ = writeln!(
+        text,
+        "- brake applications at steady cruise: {}",
+        list(&cruise_misses)
+    );
+    let _ = writeln!(
+        text,
+        "- {MPC} reversals/km above {PI_FF_HUMAN}'s: {}",
+        list(&reversal_misses)
+    );
+    let _ = writeln!(
+        text,
+        "- lowest RMSSE not the {MPC}'s: {}",
+        list(&rmsse_misses)
+    );
+    let _ = writeln!(
+        text,
+        "- pumping over {PUMPING_LIMIT_PER_WINDOW} in fault scenarios (no target): {}",
+        list(&pumping_in_faults)
+    );
+    text
+}
+
 /// The suite report: table, verdicts, and per run its outcome, faults, figures and links to its files.
 pub fn markdown_report(
     runs: &[RunSummary],
@@ -340,6 +560,7 @@ pub fn markdown_report(
     for line in verdicts(runs) {
         let _ = writeln!(text, "- {line}");
     }
+    text.push_str(&calm_pedal_misses(runs));
     for note in notes {
         let _ = writeln!(text, "\nNote: {note}");
     }
@@ -369,22 +590,24 @@ pub fn markdown_report(
             if !metrics.steps.is_empty() {
                 let _ = writeln!(
                     text,
-                    "\n| step at s | from km/h | to km/h | rise s | overshoot km/h | settling s | steady error km/h |\n|---:|---:|---:|---:|---:|---:|---:|"
+                    "\n| step at s | from km/h | to km/h | rise s | overshoot km/h | settling s | steady error km/h | first action s |\n|---:|---:|---:|---:|---:|---:|---:|---:|"
                 );
                 for step in &metrics.steps {
                     let _ = writeln!(
                         text,
-                        "| {:.1} | {:.1} | {:.1} | {} | {:.2} | {} | {:.3} |",
+                        "| {:.1} | {:.1} | {:.1} | {} | {:.2} | {} | {:.3} | {} |",
                         step.start_s,
                         step.from_kmh,
                         step.to_kmh,
                         number(step.rise_time_s, 1),
                         step.overshoot_kmh,
                         number(step.settling_time_s, 1),
-                        step.steady_state_error_kmh
+                        step.steady_state_error_kmh,
+                        signed(step.first_action_s, 2)
                     );
                 }
             }
+            text.push_str(&calm_pedal_lines(metrics));
         }
         for note in &run.notes {
             let _ = writeln!(text, "\nNote: {note}");
@@ -434,6 +657,103 @@ mod tests {
             warnings: 0,
         });
         run
+    }
+
+    /// A run of `scenario` with `controller` over 60 s at a steady 20 m/s (0.5 m/s slower for `slower`), with
+    /// its metrics.
+    fn driven(
+        scenario: &str,
+        controller: &str,
+        slower: bool,
+        accelerator_pct: impl Fn(f64) -> f64,
+        brake_pct: impl Fn(f64) -> f64,
+    ) -> RunSummary {
+        let mut trace = drive_metrics::metrics::Trace::with_capacity(6001);
+        for k in 0..=6000 {
+            let t = k as f64 * 0.01;
+            trace.time_s.push(t);
+            trace.desired_speed_mps.push(20.0);
+            trace.speed_mps.push(if slower { 19.5 } else { 20.0 });
+            trace.accelerator_pct.push(accelerator_pct(t));
+            trace.brake_pct.push(brake_pct(t));
+            trace.gear.push(12.0);
+        }
+        let mut run = RunSummary::not_started(scenario, Some(controller), String::new());
+        run.completed = true;
+        run.metrics = Some(Metrics::compute(&trace, &MetricSettings::default()).unwrap());
+        run
+    }
+
+    /// Between 20 and 30 % with turning points every 1.5 s: 7 reversals in 10 s.
+    fn pumping_pct(t: f64) -> f64 {
+        20.0 + 10.0 * (1.0 - (2.0 * (t / 3.0).fract() - 1.0).abs())
+    }
+
+    #[test]
+    fn calm_pedal_misses_name_each_target_and_spare_the_fault_scenarios() {
+        let runs = vec![
+            driven("cycle", "mpc", false, pumping_pct, |_| 0.0),
+            driven("cycle", "pi_ff_human", false, |_| 30.0, |_| 0.0),
+            driven(
+                "cycle",
+                "pid",
+                true,
+                |_| 30.0,
+                |t| {
+                    if (40.0..41.0).contains(&t) {
+                        10.0
+                    } else {
+                        0.0
+                    }
+                },
+            ),
+            driven("fault_cycle", "pid", true, pumping_pct, |_| 0.0),
+            driven("fault_cycle", "mpc", false, |_| 30.0, |_| 0.0),
+            driven("fault_cycle", "pi_ff_human", false, |_| 30.0, |_| 0.0),
+        ];
+        let text = calm_pedal_misses(&runs);
+        let line = |start: &str| {
+            text.lines()
+                .find(|l| l.starts_with(start))
+                .unwrap_or_else(|| panic!("no line `{start}` in\n{text}"))
+                .to_string()
+        };
+        assert_eq!(
+            line("- pumping over 4 per 10 s:"),
+            "- pumping over 4 per 10 s: cycle/mpc (accelerator 7 from 1.5 s)"
+        );
+        assert!(
+            line("- brake applications at steady cruise:")
+                .ends_with(": cycle/pid (1 in 0.68 km, 1.47/km)"),
+            "{text}"
+        );
+        assert!(
+            line("- mpc reversals/km above").contains(": cycle (mpc "),
+            "{text}"
+        );
+        assert_eq!(
+            line("- lowest RMSSE not the mpc's:"),
+            "- lowest RMSSE not the mpc's: none"
+        );
+        assert_eq!(
+            line("- pumping over 4 in fault scenarios"),
+            "- pumping over 4 in fault scenarios (no target): fault_cycle/pid (accelerator 7 from 1.5 s)"
+        );
+    }
+
+    #[test]
+    fn the_suite_table_appends_the_pumping_and_cruise_columns() {
+        let runs = [driven("cycle", "pid", false, pumping_pct, |_| 0.0)];
+        let row = &table_rows(&runs)[0];
+        assert_eq!(TABLE_HEADER[12], "reversals/km");
+        assert_eq!(TABLE_HEADER[14], "reads+writes/s");
+        assert_eq!(&row[15..], ["7", "0", "0.7", "0.00"]);
+        // Without steady cruise the cell is empty, not 0.
+        let mut stop = driven("cycle", "pid", false, |_| 0.0, |_| 0.0);
+        if let Some(m) = stop.metrics.as_mut() {
+            m.pedals.steady_cruise.brake_applications_per_km = None;
+        }
+        assert_eq!(table_rows(&[stop])[0][18], "-");
     }
 
     #[test]

@@ -260,7 +260,7 @@ impl PreparedRun {
 }
 
 /// Recorded column names of the signals the metrics and plots read, found by the variable names of this
-/// project's FMUs (`speed`, `accelerator_pedal`, `brake_pedal`, `gear`, `distance`).
+/// project's FMUs (`speed`, `accelerator_pedal`, `brake_pedal`, `gear`, `distance`), and the grade source.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Roles {
     /// The desired speed \[m/s\].
@@ -275,6 +275,8 @@ pub struct Roles {
     pub gear: Option<String>,
     /// Distance \[m\].
     pub distance: Option<String>,
+    /// Road grade (a fraction): the grade source's column.
+    pub grade: Option<String>,
 }
 /// The scenario files of a folder (`*.toml`), sorted by name.
 pub fn scenario_files(dir: &Path) -> Result<Vec<PathBuf>, ScenarioError> {

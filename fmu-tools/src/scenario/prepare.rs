@@ -491,6 +491,7 @@ impl Roles {
             brake: keep(self.brake),
             gear: keep(self.gear),
             distance: keep(self.distance),
+            grade: keep(self.grade),
         }
     }
 }
@@ -569,6 +570,16 @@ fn find_roles(participants: &[ParticipantConfig], sources: &[SourceConfig]) -> R
         brake: pedal("brake_pedal"),
         gear: output_column(participants, "gear"),
         distance: output_column(participants, "distance"),
+        // The grade source, else a `[[source]]` into a `road_grade` input.
+        grade: sources
+            .iter()
+            .find(|s| s.name == ROAD_GRADE)
+            .or_else(|| {
+                sources
+                    .iter()
+                    .find(|s| s.feeds.iter().any(|f| f.target.variable == ROAD_GRADE))
+            })
+            .map(|s| s.name.clone()),
     }
 }
 /// A drive cycle's desired speed as a signal of the master \[m/s\] ([`DriveCycle::speed_at`]).

@@ -36,7 +36,8 @@ pub struct StepResponse {
     /// The action is read on the pedal effort, accelerator minus brake \[%\]. Its band is the effort's range
     /// over `action_baseline_s` of the old plateau, ending where the search starts: `action_search_s` before the
     /// step, or later on a plateau shorter than both. The response is under way at the first sample after that
-    /// at which the driven speed has covered 10 % of the step (as for the rise time), else at the window's end.
+    /// at which the driven speed has covered 10 % of the step (as for the rise time) beyond where it was at the
+    /// search's start (which matters when it has not reached the old level yet), else at the window's end.
     /// The first action is the start of the excursion of the effort beyond the band, by more than
     /// `action_threshold_pct` on the step's side (up for a step up), that lasts until the response is under way,
     /// returns into the band shorter than `action_gap_s` not ending it: the pedal movement that leads into the
@@ -192,8 +193,9 @@ fn first_action_s(
             effort(i) < low - settings.action_threshold_pct
         }
     };
+    let under_way = progress(search_start).max(0.0) + 0.1;
     let response = (search_start..=end)
-        .find(|&i| progress(i) >= 0.1)
+        .find(|&i| progress(i) >= under_way)
         .unwrap_or(end);
     if !beyond(response) {
         return None;

@@ -261,6 +261,25 @@ fn releasing_and_braking_before_a_step_down_is_its_first_action() {
 }
 
 #[test]
+fn a_step_down_before_the_old_level_is_reached_still_has_its_first_action() {
+    // 25 -> 15 m/s at 30 s; at full accelerator the truck has only reached 23 m/s when the accelerator is
+    // released at 29.5 s, and slows at 1 m/s² from 30.5 s. It was already 30 % of the way down at the search's
+    // start (20 s, 22 m/s).
+    let desired = |t: f64| if t + 1e-9 < 30.0 { 25.0 } else { 15.0 };
+    let driven = |t: f64| {
+        if t < 30.5 {
+            20.0 + 0.1 * t.min(30.0)
+        } else {
+            (23.0 - (t - 30.5)).max(15.0)
+        }
+    };
+    let accelerator = |t: f64| if t + 1e-9 < 29.5 { 100.0 } else { 0.0 };
+    let steps = compute(&trace(70.0, desired, driven, accelerator, zero)).steps;
+    let first = steps[0].first_action_s.unwrap();
+    assert!((first - (29.5 - 29.99)).abs() < 1e-9, "{first}");
+}
+
+#[test]
 fn a_step_without_a_pedal_move_has_no_first_action() {
     let steps = compute(&step_up_pressed_at(1000.0)).steps;
     assert_eq!(steps[0].first_action_s, None);

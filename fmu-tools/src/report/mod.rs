@@ -208,6 +208,48 @@ mod tests {
     }
 
     #[test]
+    fn the_grade_column_reaches_the_metrics_trace_and_its_tail() {
+        let columns = [
+            "desired_speed",
+            "speed",
+            "acc",
+            "brake",
+            "gear",
+            "road_grade",
+        ];
+        let mut recording = Recording::with_capacity(
+            columns
+                .iter()
+                .map(|name| (name.to_string(), ColumnKind::Real))
+                .collect(),
+            3,
+        );
+        for (row, t) in [0.0, 0.01, 0.02].into_iter().enumerate() {
+            recording.push_time(t);
+            for column in 0..columns.len() {
+                recording.push(column, if column == 5 { 0.01 * row as f64 } else { 1.0 });
+            }
+        }
+        let mut roles = Roles {
+            desired_speed: Some("desired_speed".into()),
+            speed: Some("speed".into()),
+            accelerator: Some("acc".into()),
+            brake: Some("brake".into()),
+            gear: Some("gear".into()),
+            distance: None,
+            grade: Some("road_grade".into()),
+        };
+        let trace = metrics_trace(&recording, &roles).unwrap();
+        assert_eq!(trace.grade.as_deref(), Some(&[0.0, 0.01, 0.02][..]));
+        assert_eq!(
+            trace_from(&trace, 0.01).grade.as_deref(),
+            Some(&[0.01, 0.02][..])
+        );
+        roles.grade = None;
+        assert_eq!(metrics_trace(&recording, &roles).unwrap().grade, None);
+    }
+
+    #[test]
     fn a_missing_role_is_named() {
         let error = metrics_trace(&recording(), &Roles::default()).unwrap_err();
         assert!(error.contains("desired speed"), "{error}");

@@ -90,7 +90,8 @@ pub fn table_rows(runs: &[RunSummary]) -> Vec<[String; 19]> {
                 m.map_or("-".into(), |m| {
                     m.pedals.brake_pumping.max_reversals.to_string()
                 }),
-                number(m.map(|m| m.pedals.steady_cruise.distance_km), 1),
+                // Two decimals: a short stretch of a city cycle is tens of metres, and must not read as none.
+                number(m.map(|m| m.pedals.steady_cruise.distance_km), 2),
                 number(
                     m.and_then(|m| m.pedals.steady_cruise.brake_applications_per_km),
                     2,
@@ -747,7 +748,7 @@ mod tests {
         let row = &table_rows(&runs)[0];
         assert_eq!(TABLE_HEADER[12], "reversals/km");
         assert_eq!(TABLE_HEADER[14], "reads+writes/s");
-        assert_eq!(&row[15..], ["7", "0", "0.7", "0.00"]);
+        assert_eq!(&row[15..], ["7", "0", "0.70", "0.00"]);
         // Without steady cruise the cell is empty, not 0.
         let mut stop = driven("cycle", "pid", false, |_| 0.0, |_| 0.0);
         if let Some(m) = stop.metrics.as_mut() {

@@ -33,6 +33,11 @@ enum Command {
         /// Do not open and load each written .fmu to check it.
         #[arg(long)]
         no_verify: bool,
+        /// Build for these platforms (comma-separated: linux64, win64, aarch64) in release with tools/cross.sh,
+        /// which installs what each needs, and put every one's library into each .fmu (docs/platforms.md).
+        /// Default: this machine's platform, built with plain cargo and --profile.
+        #[arg(long)]
+        platforms: Option<String>,
     },
     /// Benchmark: run Vehicle.fmu through its C API and print the real-time factor.
     Bench {
@@ -86,9 +91,10 @@ enum Command {
         /// Simulated hours.
         #[arg(long, default_value_t = 24.0)]
         hours: f64,
-        /// Controllers to soak (each in turn).
-        #[arg(long, default_value = "pid,pi_ff,pi_ff_human,mpc")]
-        controllers: String,
+        /// Controllers to soak (each in turn), comma-separated; default: the suite's default runs (every
+        /// controller that tracks the desired speed and its variants: pid, pi_ff, pi_ff_human, mpc).
+        #[arg(long)]
+        controllers: Option<String>,
         /// Time between recorded rows [s].
         #[arg(long, default_value_t = 1.0)]
         record_interval: f64,
@@ -120,11 +126,17 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             out,
             profile,
             no_verify,
+            platforms,
         } => {
+            let platforms = match platforms {
+                Some(list) => fmu_tools::platforms::Platform::parse_list(&list)?,
+                None => Vec::new(),
+            };
             let report = package_workspace(&PackageOptions {
                 out_dir: out,
                 profile,
                 verify: !no_verify,
+                platforms,
                 ..PackageOptions::default()
             })?;
             for (name, xml) in &report.skipped {
@@ -196,6 +208,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             println!("machine: {}", fmu_tools::machine::description());
             let mut failed = false;
             let mut wall_times = Vec::new();
+            let controllers =
+                controllers.unwrap_or_else(|| fmu_tools::scenario::default_controllers().join(","));
             for controller in controllers
                 .split(',')
                 .map(str::trim)

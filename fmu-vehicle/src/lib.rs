@@ -11,14 +11,11 @@ use fmi_slave::{
     variable, Accessor, DefaultExperiment, EnumItem, EnumType, InstanceContext, Log, ModelInfo,
     RangePolicy, SlaveModel, StepError, StepTiming, Variable,
 };
-use vehicle_ident::IdentifiedModel;
+use vehicle_ident::{model_file_path, IdentifiedModel, SHIPPED_MODEL_FILE};
 use vehicle_model::{
     ranges, EngineKind, ParamRange, ReferenceTruck, SimplifiedVehicle, TruckInputs, TruckOutputs,
     TruckParams,
 };
-
-/// The model file shipped in the FMU's `resources/` folder, used when `model_file` is empty.
-pub const SHIPPED_MODEL_FILE: &str = "simplified_model.json";
 
 /// `model`: which vehicle model runs (the FMU enumeration values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -132,16 +129,12 @@ impl Vehicle {
     /// The model file the simplified vehicle reads: `model_file` as set (relative to the working directory),
     /// or the shipped file in the resources folder when it is empty.
     fn model_path(&self) -> Result<PathBuf, String> {
-        if !self.model_file.is_empty() {
-            return Ok(PathBuf::from(&self.model_file));
-        }
-        match &self.resource_dir {
-            Some(dir) => Ok(dir.join(SHIPPED_MODEL_FILE)),
-            None => Err(format!(
+        model_file_path(&self.model_file, self.resource_dir.as_deref()).ok_or_else(|| {
+            format!(
                 "parameter `model` is simplified and `model_file` is empty, but the master gave no resources \
                  folder (fmuResourceLocation) to find the shipped {SHIPPED_MODEL_FILE} in: set `model_file`"
-            )),
-        }
+            )
+        })
     }
 }
 
@@ -272,17 +265,17 @@ static VARIABLES: &[Variable<Vehicle>] = &[
     variable!("accelerator_pedal", 1, Input, Continuous,
         real_input(|m| m.inputs.accelerator_pedal_pct, |m, v| m.inputs.accelerator_pedal_pct = v,
             0.0, 0.0, 100.0, "%", RangePolicy::ClampAndWarnOnce),
-        "Accelerator pedal position [%], 0 = released, 100 = floored; values outside 0-100 are clamped (warned once)"),
+        "Accelerator pedal position [%], 0 = released, 100 = floored (clamped into range, warned once)"),
     variable!("brake_pedal", 2, Input, Continuous,
         real_input(|m| m.inputs.brake_pedal_pct, |m, v| m.inputs.brake_pedal_pct = v,
             0.0, 0.0, 100.0, "%", RangePolicy::ClampAndWarnOnce),
-        "Brake pedal position [%]; 100 % gives 5 m/s2 of service braking; values outside 0-100 are clamped (warned once)"),
+        "Brake pedal position [%], 0-100; 100 % gives max_brake_deceleration (clamped into range, warned once)"),
     variable!("road_grade", 3, Input, Continuous,
         real_input(|m| m.inputs.road_grade, |m, v| m.inputs.road_grade = v,
             0.0, -0.5, 0.5, "1", RangePolicy::Refuse),
-        "Road grade as a fraction, rise over run (0.05 = 5 % uphill); outside -0.5...0.5 is refused (a percent given as a fraction?)"),
+        "Road grade as a fraction, rise over run (0.05 = 5 % uphill), -0.5 to 0.5"),
     // Outputs.
-    variable!("speed", 10, Output, Continuous, real_output(|m| m.outputs.speed_mps, "m/s"),
+    variable!("speed", 10, Output, Continuous, real_output(|m| m.outputs.speed_mps, "m/s").displayed_in("km/h"),
         "Vehicle speed [m/s], never negative"),
     variable!("acceleration", 11, Output, Continuous, real_output(|m| m.outputs.acceleration_mps2, "m/s2"),
         "Longitudinal acceleration [m/s2] over the last internal step"),
@@ -305,73 +298,73 @@ static VARIABLES: &[Variable<Vehicle>] = &[
         "Engine: dc09 (9 L, 320 hp, 1600 Nm) or dc16 (16 L, 730 hp, 3500 Nm)"),
     variable!("mass", 101, Parameter, Fixed,
         parameter(|m| m.params.mass_kg, |m, v| m.params.mass_kg = v, TruckParams::DEFAULT.mass_kg, ranges::MASS),
-        "Gross combination mass [kg]: ~15.7 t empty (VECTO generic Class 5) to 40 t (EU gross combination weight)"),
+        "Gross combination mass [kg], 15 t (empty) to 40 t"),
     variable!("final_drive", 102, Parameter, Fixed,
         parameter(|m| m.params.final_drive, |m, v| m.params.final_drive = v, TruckParams::DEFAULT.final_drive, ranges::FINAL_DRIVE),
-        "Final drive (axle) ratio: 2.64 VECTO generic; 2.59-3.42 in European long haul"),
+        "Final drive (axle) ratio"),
     variable!("tyre_radius", 103, Parameter, Fixed,
         parameter(|m| m.params.tyre_radius_m, |m, v| m.params.tyre_radius_m = v, TruckParams::DEFAULT.tyre_radius_m, ranges::TYRE_RADIUS),
-        "Dynamic tyre radius [m]: 0.492 VECTO generic (315/70 R22.5)"),
+        "Dynamic tyre radius [m]"),
     variable!("drag_area", 104, Parameter, Fixed,
         parameter(|m| m.params.drag_area_m2, |m, v| m.params.drag_area_m2 = v, TruckParams::DEFAULT.drag_area_m2, ranges::DRAG_AREA),
-        "Air drag area Cd*A [m2]: 5.3 VECTO generic (4.7-5.7)"),
+        "Air drag area Cd x A [m2]"),
     variable!("rolling_resistance", 105, Parameter, Fixed,
         parameter(|m| m.params.rolling_resistance, |m, v| m.params.rolling_resistance = v, TruckParams::DEFAULT.rolling_resistance, ranges::ROLLING_RESISTANCE),
-        "Rolling resistance coefficient: 0.0055 typical (0.0047-0.0065, carculator/VECTO)"),
+        "Rolling resistance coefficient"),
     variable!("driveline_efficiency", 106, Parameter, Fixed,
         parameter(|m| m.params.driveline_efficiency, |m, v| m.params.driveline_efficiency = v, TruckParams::DEFAULT.driveline_efficiency, ranges::DRIVELINE_EFFICIENCY),
-        "Driveline efficiency from engine to wheels (0.89-0.97, carculator/FASTSim)"),
+        "Driveline efficiency from engine to wheels"),
     variable!("upshift_engine_speed", 107, Parameter, Fixed,
         parameter(|m| m.params.upshift_engine_speed_rpm, |m, v| m.params.upshift_engine_speed_rpm = v, TruckParams::DEFAULT.upshift_engine_speed_rpm, ranges::UPSHIFT_ENGINE_SPEED),
-        "Engine speed above which the gear selector shifts up [rpm] (thesis Alg. 1; Opticruise upshifts before ~1700 rpm)"),
+        "Engine speed above which the gear selector shifts up [rpm]"),
     variable!("downshift_engine_speed", 108, Parameter, Fixed,
         parameter(|m| m.params.downshift_engine_speed_rpm, |m, v| m.params.downshift_engine_speed_rpm = v, TruckParams::DEFAULT.downshift_engine_speed_rpm, ranges::DOWNSHIFT_ENGINE_SPEED),
-        "Engine speed below which the gear selector shifts down [rpm] (thesis Alg. 1); must stay below the upshift speed"),
+        "Engine speed below which the gear selector shifts down [rpm], below upshift_engine_speed"),
     variable!("clutch_time", 109, Parameter, Fixed,
         parameter(|m| m.params.clutch_time_s, |m, v| m.params.clutch_time_s = v, TruckParams::DEFAULT.clutch_time_s, ranges::CLUTCH_TIME),
-        "Traction interruption of one shift [s] (VECTO generic AMT-12: ~0.5-1.0 s; thesis: clutch ~0.5 s)"),
+        "Traction interruption of one shift [s]"),
     variable!("shift_lockout_time", 110, Parameter, Fixed,
         parameter(|m| m.params.shift_lockout_s, |m, v| m.params.shift_lockout_s = v, TruckParams::DEFAULT.shift_lockout_s, ranges::SHIFT_LOCKOUT_TIME),
-        "Time after a shift before the next may start [s] (thesis Alg. 2: 0.5-1 s; with the clutch time it gives the 2 s between shifts of VECTO's AMT)"),
+        "Time after a shift before the next may start [s]"),
     variable!("torque_time_constant", 111, Parameter, Fixed,
         parameter(|m| m.params.torque_time_constant_s, |m, v| m.params.torque_time_constant_s = v, TruckParams::DEFAULT.torque_time_constant_s, ranges::TORQUE_TIME_CONSTANT),
-        "First-order lag of the engine torque build-up [s] (VECTO generic engine: 0.11-0.58 s)"),
+        "Time constant of the engine torque build-up (first-order lag) [s]"),
     variable!("internal_step", 112, Parameter, Fixed,
         parameter(|m| m.params.internal_step_s, |m, v| m.params.internal_step_s = v, TruckParams::DEFAULT.internal_step_s, ranges::INTERNAL_STEP),
-        "Fixed internal step of the physics [s]; any communication step works, also one that is no multiple of it"),
+        "Fixed internal step of the physics [s]; any communication step works"),
     variable!("fault_neutral_start_time", 113, Parameter, Fixed,
         parameter(|m| m.params.fault_neutral_start_s, |m, v| m.params.fault_neutral_start_s = v, TruckParams::DEFAULT.fault_neutral_start_s, ranges::FAULT_NEUTRAL_START_TIME),
-        "Fault injection: time at which the gearbox fails a shift and stays in neutral [s] (the failure the thesis met on its HIL simulator, Fig. 4.5)"),
+        "Fault injection: time at which the gearbox fails a shift and stays in neutral [s]"),
     variable!("fault_neutral_duration", 114, Parameter, Fixed,
         parameter(|m| m.params.fault_neutral_duration_s, |m, v| m.params.fault_neutral_duration_s = v, TruckParams::DEFAULT.fault_neutral_duration_s, ranges::FAULT_NEUTRAL_DURATION),
         "Fault injection: how long the gearbox stays stuck in neutral [s]; 0 = no fault"),
     variable!("idle_speed", 115, Parameter, Fixed,
         parameter(|m| m.params.idle_speed_rpm, |m, v| m.params.idle_speed_rpm = v, TruckParams::DEFAULT.idle_speed_rpm, ranges::IDLE_SPEED),
-        "Engine idle speed [rpm]: 600 (Scania DC09, truck table)"),
+        "Engine idle speed [rpm]"),
     variable!("launch_engine_speed", 116, Parameter, Fixed,
         parameter(|m| m.params.launch_engine_speed_rpm, |m, v| m.params.launch_engine_speed_rpm = v, TruckParams::DEFAULT.launch_engine_speed_rpm, ranges::LAUNCH_ENGINE_SPEED),
-        "Highest engine speed the launch clutch holds while slipping at full pedal [rpm] (start of the torque plateau)"),
+        "Highest engine speed the launch clutch holds while slipping at full pedal [rpm]"),
     variable!("start_gear", 117, Parameter, Fixed,
         Accessor::Integer { get: |m| m.params.start_gear, set: Some(|m, v| m.params.start_gear = v),
             start: Some(TruckParams::DEFAULT.start_gear),
             min: Some(ranges::START_GEAR.min as i32), max: Some(ranges::START_GEAR.max as i32), range: RangePolicy::Refuse },
-        "Gear the truck pulls away in, also the lowest the selector uses (Opticruise default: 2nd)"),
+        "Gear the truck pulls away in, also the lowest the selector uses"),
     variable!("max_brake_deceleration", 118, Parameter, Fixed,
         parameter(|m| m.params.max_brake_deceleration_mps2, |m, v| m.params.max_brake_deceleration_mps2 = v, TruckParams::DEFAULT.max_brake_deceleration_mps2, ranges::MAX_BRAKE_DECELERATION),
-        "Service-brake deceleration at 100 % brake pedal [m/s2] (UN R13, N3 vehicles: at least 5)"),
+        "Service-brake deceleration at 100 % brake pedal [m/s2]"),
     variable!("air_density", 119, Parameter, Fixed,
         parameter(|m| m.params.air_density_kg_m3, |m, v| m.params.air_density_kg_m3 = v, TruckParams::DEFAULT.air_density_kg_m3, ranges::AIR_DENSITY),
-        "Air density [kg/m3] (ISO standard atmosphere 1.225)"),
+        "Air density [kg/m3]"),
     variable!("model", 120, Parameter, Fixed,
         Accessor::Enumeration { get: |m| m.model_kind as i32, set: Some(|m, v| m.model_kind = model_kind_from(v)),
             start: Some(ModelKind::Reference as i32), declared_type: &MODEL_TYPE },
-        "Vehicle model: reference (the physical truck) or simplified (the identified time-varying linear model of thesis 3.1.3, read from model_file; the truck parameters above do not apply to it, its model file carries its own)"),
+        "Vehicle model: reference (the physical truck) or simplified (the identified linear model of model_file)"),
     variable!("model_file", 121, Parameter, Fixed,
         Accessor::String { get: |m| m.model_file.as_str(), set: Some(|m, v| m.model_file = v.to_string()), start: Some("") },
-        "Model file (JSON) of the simplified vehicle: empty = resources/simplified_model.json shipped in the FMU (identified from the 9 L, 40 t truck); a path is read relative to the working directory. Read at fmi2ExitInitializationMode"),
+        "Model file (JSON) of the simplified vehicle; empty = the one shipped in resources/ (9 L, 40 t truck)"),
     variable!("fault_stop_time", 122, Parameter, Fixed,
         Accessor::settable_real(|m| m.stop_fault.time_s, |m, v| m.stop_fault.time_s = v, 0.0, Some(0.0), Some(1e9), "s", RangePolicy::Refuse),
-        "Fault injection for a master's error handling: at this time [s] the FMU ends the run itself, as fault_stop_kind says; 0 = never"),
+        "Fault injection: time at which the FMU ends the run itself, as fault_stop_kind says [s]; 0 = never"),
     variable!("fault_stop_kind", 123, Parameter, Fixed,
         Accessor::Enumeration { get: |m| m.stop_fault.kind, set: Some(|m, v| m.stop_fault.kind = v), start: Some(1), declared_type: &STOP_KIND_TYPE },
         "How the FMU ends the run at fault_stop_time: discard (fmi2Discard, terminated) or error (fmi2Error)"),
@@ -381,10 +374,8 @@ impl SlaveModel for Vehicle {
     const INFO: ModelInfo = ModelInfo {
         model_name: "Vehicle",
         model_identifier: "Vehicle",
-        description: "Physical longitudinal model of a 4x2 tractor with semi-trailer (the reference truck): engine \
-            with full-load and motoring curves and torque lag, 12-speed AMT with automatic gear selection and \
-            traction interruption, launch clutch, service brakes, rolling resistance, air drag and grade; or \
-            (model = simplified) the time-varying linear model identified from it",
+        description: "Reference truck: longitudinal physics of a 4x2 tractor with semi-trailer (9 L or 16 L engine, \
+            12-speed AMT, 15-40 t), or (model = simplified) the linear model identified from it",
         author: "fmu-driver-truck project",
         version: env!("CARGO_PKG_VERSION"),
         license: "MIT OR Apache-2.0",

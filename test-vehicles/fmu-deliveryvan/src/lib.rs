@@ -154,7 +154,7 @@ impl SlaveModel for DeliveryVanFmu {
     const INFO: ModelInfo = ModelInfo {
         model_name: "DeliveryVan",
         model_identifier: "DeliveryVan",
-        description: "Test vehicle for calibrating a driver (issue 13), with an interface of its own names and \
+        description: "Test vehicle for calibrating a driver, with an interface of its own names and \
             units: longitudinal model of a 3.5 t front-wheel-drive panel van like the Fiat Ducato 35 160 \
             Multijet: 3.0 L, 115.5 kW, 400 Nm diesel (turbo lag, idle governor), six-speed automated manual \
             gearbox with a traction interruption per shift and an automated launch clutch (no creep), traction \
@@ -206,9 +206,8 @@ impl SlaveModel for DeliveryVanFmu {
         self.van.step(&inputs);
         self.outputs = self.van.outputs();
         if self.outputs.gear != gear_before {
-            let time_s = self.van.time_s();
             let gear_after = self.outputs.gear;
-            log.event(|| format!("t = {time_s:.3} s: current_gear {gear_before} -> {gear_after}"));
+            log.event(|| format!("current_gear {gear_before} -> {gear_after}"));
         }
         if !self.outputs.speed_mps.is_finite() || !self.outputs.engine_speed_rpm.is_finite() {
             return Err(StepError::Error(format!(

@@ -7,8 +7,10 @@ use serde::Serialize;
 use drive_metrics::metrics::{AccelerationPeaks, MetricSettings, Metrics, PedalPumping};
 
 use super::{RunSummary, IWR_BAND_PCT, PUMPING_LIMIT_PER_WINDOW, RMSSE_LIMIT_KMH};
-use crate::scenario::PI_FF_HUMAN;
 
+/// The PI + FF controller's variant with the human limits on (driver-model's `pi_ff` variant of that name):
+/// the baseline the MPC's pedal reversals are judged against.
+const PI_FF_HUMAN: &str = "pi_ff_human";
 /// The controller item of the MPC, judged against [`PI_FF_HUMAN`] for its pedal reversals.
 const MPC: &str = "mpc";
 

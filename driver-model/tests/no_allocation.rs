@@ -65,6 +65,8 @@ fn allocations_of_one_solve() -> usize {
     }
     qp.set_data(&p, &[-1.0; 8], &PedalBounds::open(8));
     qp.solve();
+    // Clarabel's solve, not the active-set warm start's (which would solve the same data again).
+    qp.forget_active_set();
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     WATCHING.with(|watching| watching.set(true));
     qp.solve();
@@ -117,7 +119,14 @@ fn sampling_allocates_nothing() {
         let out = driver.sample(&inputs(k, speed_mps));
         speed_mps = next_speed_mps(speed_mps, out.accelerator_pedal_pct, out.brake_pedal_pct);
     }
-    let solved_before = driver.mpc_stats().map_or(0, |s| s.programs_solved);
+    // Clarabel's solves: the programs the active-set warm start did not solve.
+    let clarabel_solves = |driver: &Driver| {
+        driver
+            .mpc_stats()
+            .map_or(0, |s| s.programs_solved - s.programs_certified)
+    };
+    let solved_before = clarabel_solves(&driver);
+    let programs_before = driver.mpc_stats().map_or(0, |s| s.programs_solved);
     let before = ALLOCATIONS.load(Ordering::Relaxed);
     WATCHING.with(|watching| watching.set(true));
     for k in 50..5050 {
@@ -126,12 +135,14 @@ fn sampling_allocates_nothing() {
     }
     WATCHING.with(|watching| watching.set(false));
     let allocations = ALLOCATIONS.load(Ordering::Relaxed) - before;
-    let solved = driver.mpc_stats().map_or(0, |s| s.programs_solved) - solved_before;
+    let solved = clarabel_solves(&driver) - solved_before;
+    let programs = driver.mpc_stats().map_or(0, |s| s.programs_solved) - programs_before;
     println!(
-        "MPC: {allocations} allocations over 5000 samples and {solved} programs; one bare solve allocates \
-         {per_solve}"
+        "MPC: {allocations} allocations over 5000 samples, {programs} programs, {solved} of them Clarabel's; one \
+         bare solve allocates {per_solve}"
     );
-    assert!(solved >= 5000);
+    assert!(programs >= 5000);
+    assert!(solved > 0, "Clarabel solved none of {programs} programs");
     assert_eq!(
         per_solve, 1,
         "one bare Clarabel solve allocates once (its timers' map), as the README says"

@@ -237,9 +237,35 @@ pub struct MpcBenchReport {
     pub control_us: [f64; 4],
     /// RMS speed error of the in-process run (raw 50 Hz trace) \[km/h\], a check that it drove.
     pub rmse_kmh: f64,
+    /// Programs solved by the last sample's active set (Clarabel not called), per sample.
+    pub certified_per_sample: f64,
     /// The whole run through the FMUs and the Rust master, best of the repeats: wall time \[s\] and
     /// simulated time \[s\].
     pub fmu_run: Option<(f64, f64)>,
+    /// Each Driver.fmu timed through its C API, sample by sample in one loop (the baseline's first, if any).
+    pub fmus: Vec<DriverFmuFigures>,
+}
+
+/// One Driver.fmu's figures in the MPC benchmark: its driver samples timed through the FMI API (inputs set,
+/// `fmi2DoStep`, pedals read), each against its own reference truck of `vehicle-model`, and its whole run
+/// through the Rust master with the Vehicle.fmu beside it.
+#[derive(Debug, Clone)]
+pub struct DriverFmuFigures {
+    /// The folder the FMUs came from.
+    pub label: String,
+    /// Per driver sample: median, 99th and 99.9th percentile, worst, mean \[µs\].
+    pub sample_us: [f64; 5],
+    /// RMS speed error of its run (raw trace) \[km/h\].
+    pub rmse_kmh: f64,
+    /// Its whole run through the master, best of the repeats: wall time \[s\] and simulated time \[s\].
+    pub fmu_run: Option<(f64, f64)>,
+}
+
+impl DriverFmuFigures {
+    fn real_time_factor(&self) -> Option<f64> {
+        self.fmu_run
+            .map(|(wall_s, simulated_s)| simulated_s / wall_s)
+    }
 }
 
 impl std::fmt::Display for MpcBenchReport {
@@ -280,6 +306,11 @@ impl std::fmt::Display for MpcBenchReport {
             f,
             "  slowest sample at t = {at_s:.2} s: {programs} programs, {iterations} iterations"
         )?;
+        writeln!(
+            f,
+            "  {:.2} programs per sample solved by the last active set (Clarabel not called)",
+            self.certified_per_sample
+        )?;
         write!(f, "  RMS speed error {:.2} km/h (raw trace)", self.rmse_kmh)?;
         if let Some((wall_s, simulated_s)) = self.fmu_run {
             write!(
@@ -287,6 +318,54 @@ impl std::fmt::Display for MpcBenchReport {
                 "\n  whole run through Driver.fmu and Vehicle.fmu (Rust master): {simulated_s:.0} s simulated in \
                  {wall_s:.2} s wall ({:.0} x real time)",
                 simulated_s / wall_s
+            )?;
+        }
+        if self.fmus.is_empty() {
+            return Ok(());
+        }
+        write!(
+            f,
+            "\n  Driver.fmu per sample through the FMI API (set inputs, fmi2DoStep, get pedals), the FMUs timed \
+             alternately in one loop; whole run through the Rust master (best of the repeats):"
+        )?;
+        write!(
+            f,
+            "\n    {:<28} {:>9} {:>9} {:>9} {:>9} {:>9} {:>11} {:>9}",
+            "Driver.fmu",
+            "median us",
+            "p99 us",
+            "p99.9 us",
+            "worst us",
+            "mean us",
+            "x real time",
+            "RMSE km/h"
+        )?;
+        for fmu in &self.fmus {
+            let [median, p99, p999, worst, mean] = fmu.sample_us;
+            let factor = fmu
+                .real_time_factor()
+                .map_or_else(|| "-".to_string(), |x| format!("{x:.0}"));
+            write!(
+                f,
+                "\n    {:<28} {median:>9.1} {p99:>9.1} {p999:>9.1} {worst:>9.1} {mean:>9.1} {factor:>11} {:>9.2}",
+                fmu.label, fmu.rmse_kmh
+            )?;
+        }
+        if let [old, new] = &self.fmus[..] {
+            let ratio = |i: usize| old.sample_us[i] / new.sample_us[i];
+            let factor = match (old.real_time_factor(), new.real_time_factor()) {
+                (Some(old), Some(new)) => format!("{:.2}", new / old),
+                _ => "-".to_string(),
+            };
+            write!(
+                f,
+                "\n    {:<28} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {:>9.2} {factor:>11}",
+                "ratio (old / new; x rt new / old)",
+                ratio(0),
+                ratio(1),
+                ratio(2),
+                ratio(3),
+                ratio(4)
             )?;
         }
         Ok(())
@@ -347,6 +426,7 @@ fn quantile(sorted: &[f64], q: f64) -> f64 {
 pub fn mpc(
     scenario: &Path,
     fmu_dir: &Path,
+    baseline_dir: Option<&Path>,
     repeat: u32,
 ) -> Result<MpcBenchReport, Box<dyn std::error::Error>> {
     use crate::scenario::{FmuCache, RunOverrides, Scenario, ScenarioContext};
@@ -400,7 +480,7 @@ pub fn mpc(
         .join("fmu-vehicle/resources/simplified_model.json");
     let model = IdentifiedModel::load(&model_path)?;
     let mut driver = Driver::with_prediction_model(settings.clone(), &model)?;
-    let mut truck = ReferenceTruck::new(truck_params)?;
+    let mut truck = ReferenceTruck::new(truck_params.clone())?;
     let ts = settings.common.sample_time_s;
     let truck_steps = (ts / truck.params().internal_step_s).round() as usize;
     let samples = (cycle.end_s() / ts).floor() as usize;
@@ -453,15 +533,42 @@ pub fn mpc(
     let stats = driver.mpc_stats().ok_or("not an MPC driver")?;
     let micro = |sorted: &[f64], q: f64| quantile(sorted, q) * 1e6;
 
-    let mut fmu_run: Option<(f64, f64)> = None;
+    // The FMUs: the baseline's (another commit's, packaged into its own folder) and this one's, timed in one
+    // loop so that the machine's load falls on both alike.
+    let dirs: Vec<&Path> = baseline_dir.into_iter().chain([fmu_dir]).collect();
+    let driver_parameters: Vec<(String, ParameterValue)> = parsed
+        .fmus
+        .iter()
+        .find(|f| f.name == "driver")
+        .map(|f| f.parameters.clone().into_iter().collect())
+        .unwrap_or_default();
+    let mut figures = driver_fmus_side_by_side(
+        &dirs,
+        &driver_parameters,
+        &cycle,
+        &settings,
+        &truck_params,
+        samples,
+    )?;
+
     let fmus = FmuCache::default();
+    let mut fmu_run: Option<(f64, f64)> = None;
+    // Alternately, as above.
     for _ in 0..repeat {
-        let prepared = parsed.prepare(&context, &fmus, Some("mpc"), &RunOverrides::default())?;
-        let result = prepared.cosimulation.run()?;
-        let wall_s = result.stats.wall_time_s;
-        if fmu_run.is_none_or(|(best, _)| wall_s < best) {
-            fmu_run = Some((wall_s, result.stats.simulated_time_s));
+        for (index, dir) in dirs.iter().enumerate() {
+            let context = ScenarioContext::discover(Some(dir.to_path_buf()));
+            let prepared =
+                parsed.prepare(&context, &fmus, Some("mpc"), &RunOverrides::default())?;
+            let result = prepared.cosimulation.run()?;
+            let wall_s = result.stats.wall_time_s;
+            let best = &mut figures[index].fmu_run;
+            if best.is_none_or(|(best, _)| wall_s < best) {
+                *best = Some((wall_s, result.stats.simulated_time_s));
+            }
         }
+    }
+    if let Some(last) = figures.last() {
+        fmu_run = last.fmu_run;
     }
     Ok(MpcBenchReport {
         label: parsed.name.clone(),
@@ -478,6 +585,169 @@ pub fn mpc(
         slowest_sample: (slowest.1, slowest.2, slowest.3),
         control_us,
         rmse_kmh: (squared_error / samples.max(1) as f64).sqrt() * 3.6,
+        certified_per_sample: stats.programs_certified as f64 / stats.samples.max(1) as f64,
         fmu_run,
+        fmus: figures,
     })
+}
+
+/// One Driver.fmu instance with its own reference truck, for [`driver_fmus_side_by_side`].
+struct DriverUnderTest {
+    // Declared before `_fmu`: the instance is freed before its library is unloaded.
+    instance: fmi_host::fmu::Instance,
+    _fmu: fmi_host::fmu::Fmu,
+    truck: vehicle_model::ReferenceTruck,
+    inputs: [u32; 11],
+    measured: [u32; 2],
+    gear: [u32; 1],
+    pedals: [u32; 2],
+    sample_s: Vec<f64>,
+    squared_error: f64,
+}
+
+/// Sets `parameters` (a scenario's, by name; an enumeration item by its name) on `instance`.
+fn set_parameters(
+    instance: &mut fmi_host::fmu::Instance,
+    description: &fmi_host::model_description::ModelDescription,
+    parameters: &[(String, fmi_host::cosim::ParameterValue)],
+) -> Result<(), Box<dyn std::error::Error>> {
+    use fmi_host::cosim::ParameterValue;
+    use fmi_host::model_description::VariableType;
+    for (name, value) in parameters {
+        let variable = description
+            .variable(name)
+            .ok_or_else(|| format!("Driver.fmu has no parameter `{name}`"))?;
+        let vr = [variable.value_reference];
+        match (variable.variable_type(), value) {
+            (VariableType::Real, ParameterValue::Real(v)) => instance.set_real(&vr, &[*v])?,
+            (VariableType::Real, ParameterValue::Integer(v)) => {
+                instance.set_real(&vr, &[*v as f64])?
+            }
+            (VariableType::Integer, ParameterValue::Integer(v)) => {
+                instance.set_integer(&vr, &[i32::try_from(*v)?])?
+            }
+            (VariableType::Boolean, ParameterValue::Boolean(v)) => {
+                instance.set_boolean(&vr, &[*v])?
+            }
+            (VariableType::String, ParameterValue::Text(v)) => {
+                instance.set_string(&vr, &[v.as_str()])?
+            }
+            (VariableType::Enumeration, ParameterValue::Text(item)) => {
+                let value = description
+                    .enumeration_items(variable)
+                    .and_then(|items| items.iter().find(|i| &i.name == item))
+                    .map(|i| i.value)
+                    .ok_or_else(|| format!("{item:?} is not an item of `{name}`"))?;
+                instance.set_integer(&vr, &[value])?
+            }
+            _ => return Err(format!("`{name}`: {value} does not fit its type").into()),
+        };
+    }
+    Ok(())
+}
+
+/// Each folder's Driver.fmu with `controller = mpc` and `parameters`, each against its own reference truck,
+/// over `cycle` for `samples` driver samples; per sample the FMUs take turns, and each one's inputs set,
+/// `fmi2DoStep` and pedals read are timed.
+fn driver_fmus_side_by_side(
+    dirs: &[&Path],
+    parameters: &[(String, fmi_host::cosim::ParameterValue)],
+    cycle: &drive_metrics::cycle::DriveCycle,
+    settings: &driver_model::DriverSettings,
+    truck_params: &vehicle_model::TruckParams,
+    samples: usize,
+) -> Result<Vec<DriverFmuFigures>, Box<dyn std::error::Error>> {
+    use fmi_host::cosim::ParameterValue;
+    use vehicle_model::{ReferenceTruck, TruckInputs};
+
+    let ts = settings.common.sample_time_s;
+    let preview_step_s = settings.common.preview_step_s;
+    let end_s = samples as f64 * ts;
+    let mut parameters = parameters.to_vec();
+    parameters.push((
+        "controller".to_string(),
+        ParameterValue::Text("mpc".to_string()),
+    ));
+    let mut drivers = Vec::with_capacity(dirs.len());
+    for dir in dirs {
+        let fmu = FmuArchive::open(dir.join("Driver.fmu"))?.load()?;
+        let description = fmu.model_description();
+        let reference = |name: &str| {
+            description
+                .variable(name)
+                .map(|v| v.value_reference)
+                .ok_or_else(|| format!("{}: no variable `{name}`", dir.display()))
+        };
+        let mut inputs = [0; 11];
+        inputs[0] = reference("desired_speed")?;
+        for (k, vr) in inputs.iter_mut().enumerate().skip(1) {
+            *vr = reference(&format!("desired_speed_ahead_{k}"))?;
+        }
+        let measured = [reference("speed")?, reference("engine_speed")?];
+        let gear = [reference("gear")?];
+        let pedals = [reference("accelerator_pedal")?, reference("brake_pedal")?];
+        let mut instance = fmu.instantiate("bench", false, false)?;
+        instance.setup_experiment(None, 0.0, Some(end_s + ts))?;
+        set_parameters(&mut instance, fmu.model_description(), &parameters)?;
+        instance.enter_initialization_mode()?;
+        instance.exit_initialization_mode()?;
+        drivers.push(DriverUnderTest {
+            instance,
+            _fmu: fmu,
+            truck: ReferenceTruck::new(truck_params.clone())?,
+            inputs,
+            measured,
+            gear,
+            pedals,
+            sample_s: Vec::with_capacity(samples),
+            squared_error: 0.0,
+        });
+    }
+    let truck_steps = (ts / truck_params.internal_step_s).round() as usize;
+    let mut desired = [0.0; 11];
+    let mut pedals = [0.0; 2];
+    for k in 0..samples {
+        let t_s = k as f64 * ts;
+        desired[0] = cycle.speed_at(t_s);
+        for (i, point) in desired.iter_mut().enumerate().skip(1) {
+            *point = cycle.speed_at(t_s + i as f64 * preview_step_s);
+        }
+        for driver in &mut drivers {
+            let outputs = driver.truck.outputs();
+            driver.squared_error += (outputs.speed_mps - desired[0]).powi(2);
+            let started = Instant::now();
+            driver.instance.set_real(&driver.inputs, &desired)?;
+            driver.instance.set_real(
+                &driver.measured,
+                &[outputs.speed_mps, outputs.engine_speed_rpm],
+            )?;
+            driver.instance.set_integer(&driver.gear, &[outputs.gear])?;
+            driver.instance.do_step(t_s, ts, true)?;
+            driver.instance.get_real(&driver.pedals, &mut pedals)?;
+            driver.sample_s.push(started.elapsed().as_secs_f64());
+            let truck_inputs = TruckInputs {
+                accelerator_pedal_pct: pedals[0],
+                brake_pedal_pct: pedals[1],
+                road_grade: cycle.grade_at(t_s),
+            };
+            for _ in 0..truck_steps {
+                driver.truck.step(&truck_inputs);
+            }
+        }
+    }
+    Ok(dirs
+        .iter()
+        .zip(drivers)
+        .map(|(dir, mut driver)| {
+            let mean_us = driver.sample_s.iter().sum::<f64>() / samples.max(1) as f64 * 1e6;
+            driver.sample_s.sort_by(f64::total_cmp);
+            let micro = |q: f64| quantile(&driver.sample_s, q) * 1e6;
+            DriverFmuFigures {
+                label: dir.display().to_string(),
+                sample_us: [micro(0.5), micro(0.99), micro(0.999), micro(1.0), mean_us],
+                rmse_kmh: (driver.squared_error / samples.max(1) as f64).sqrt() * 3.6,
+                fmu_run: None,
+            }
+        })
+        .collect())
 }

@@ -71,6 +71,11 @@ enum Command {
         /// FMUs (--repeat times, the best kept).
         #[arg(long)]
         mpc: bool,
+        /// With --mpc: a folder holding another commit's packaged Driver.fmu and Vehicle.fmu (`fmu-tools
+        /// package --out <folder>` run in that commit), benched beside --fmu-dir's in the same run, with the
+        /// ratios.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
     },
     /// Run one scenario (TOML) with each of its driver controllers; write trace, metrics and plot per run.
     Run(fmu_tools::suite::RunArgs),
@@ -159,14 +164,20 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             python,
             fmu_dir,
             mpc,
+            baseline,
         } => {
             // Figures of speed mean little without what they were measured on.
             println!("machine: {}", fmu_tools::machine::description());
             if mpc {
                 let scenario = scenario
                     .unwrap_or_else(|| PathBuf::from("tools/scenarios/arb_transient_dc16.toml"));
-                let report =
-                    fmu_tools::bench::mpc(&scenario, &std::path::absolute(&fmu_dir)?, repeat)?;
+                let baseline = baseline.map(std::path::absolute).transpose()?;
+                let report = fmu_tools::bench::mpc(
+                    &scenario,
+                    &std::path::absolute(&fmu_dir)?,
+                    baseline.as_deref(),
+                    repeat,
+                )?;
                 println!("{report}");
                 return Ok(());
             }

@@ -89,6 +89,10 @@ pub struct MpcStats {
     pub programs_solved: u64,
     /// Clarabel's interior-point iterations over all programs.
     pub iterations: u64,
+    /// Programs (of `programs_solved`) solved by the last solution's active set, Clarabel not called (see
+    /// [`qp`]).
+    #[serde(default)]
+    pub programs_certified: u64,
 }
 
 /// The MPC controller's state; see the module doc.
@@ -336,6 +340,9 @@ impl MpcDriver {
         }
         self.fallback.reset();
         self.state.reset(lowest_gear);
+        for program in &mut self.programs {
+            program.forget_active_set();
+        }
     }
 
     /// What the MPC has done in this episode.

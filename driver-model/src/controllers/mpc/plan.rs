@@ -349,6 +349,7 @@ impl MpcDriver {
         }
         self.state.stats.programs_solved += 1;
         self.state.stats.iterations += u64::from(program.iterations());
+        self.state.stats.programs_certified += u64::from(program.certified());
         let solution = program.solution();
         let first = solution[first_free_move.min(moves - 1)];
         let request_pct = if first < NEGLIGIBLE {

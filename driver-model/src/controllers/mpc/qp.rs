@@ -10,6 +10,14 @@
 //!            u_{j-1} - u_j <= fall_j              (release rate)
 //! ```
 //!
+//! **Warm start by the active set.** From one sample to the next the program's data move a little and the
+//! constraints that hold with equality (the active set) rarely change. Each solve first takes the last
+//! solution's active set, solves the equality-constrained program it defines (one small dense KKT system) and
+//! checks the optimality conditions: every constraint met and every active constraint's multiplier >= 0. For
+//! a convex program these are sufficient, so a point that passes is *the* optimum (exact, where Clarabel's is
+//! within its tolerances) and Clarabel is not called; a point that fails (the active set changed) goes to
+//! Clarabel, whose solution gives the next active set. The guess is part of the MPC's state.
+//!
 //! The constraint matrix never changes; `P`, `q` and the right-hand side `b` are overwritten every sample
 //! (Clarabel's `update_P`, `update_q`, `update_b`, which need presolve off and keep the sparsity pattern: `P`
 //! is stored as its full upper triangle, so every entry may take any value). Equilibration is off as well:
@@ -161,11 +169,30 @@ impl PedalBounds {
     }
 }
 
+/// A constraint's multiplier below this is taken as negative: the active-set guess fails.
+const DUAL_TOLERANCE: f64 = 1e-9;
+/// A constraint violated by more than this [fraction of the stroke] fails the active-set guess.
+const PRIMAL_TOLERANCE: f64 = 1e-9;
+/// A KKT pivot below this times the largest entry is taken as singular (dependent active constraints).
+const PIVOT_TOLERANCE: f64 = 1e-12;
+
 /// The program and its solver.
 pub struct PedalQp {
     moves: usize,
     max_iterations: u32,
     solver: DefaultSolver<f64>,
+    /// The constraint matrix, dense row-major (4 moves x moves), for the active-set check.
+    a_dense: Vec<f64>,
+    /// The constraints active at the last solution (the warm start's guess); all false: none known.
+    active: Vec<bool>,
+    /// Whether `active` holds a guess (a solve has succeeded since construction or the last reset).
+    warm: bool,
+    /// Whether the last solve was the active set's (Clarabel not called).
+    certified: bool,
+    // Scratch for the active-set solve, sized once: the active rows, the KKT matrix and its right-hand side.
+    rows: Vec<usize>,
+    kkt: Vec<f64>,
+    kkt_rhs: Vec<f64>,
     /// Clarabel's `b`, rebuilt from the bounds each sample.
     b: Vec<f64>,
     /// The last solution and its objective ½ uᵀ P u + qᵀ u.
@@ -195,6 +222,9 @@ impl Clone for PedalQp {
         copy.b.copy_from_slice(&self.b);
         copy.x.copy_from_slice(&self.x);
         copy.objective = self.objective;
+        copy.active.copy_from_slice(&self.active);
+        copy.warm = self.warm;
+        copy.certified = self.certified;
         // The data were accepted by this program's solver, so the copy's (built alike) accepts them too.
         let _ = copy.push_data();
         copy
@@ -248,10 +278,25 @@ impl PedalQp {
             Ok(solver) => solver,
             Err(error) => unreachable!("a well-formed pedal program was refused: {error}"),
         };
+        let mut a_dense = vec![0.0; 4 * moves * moves];
+        for column in 0..moves {
+            for index in a.colptr[column]..a.colptr[column + 1] {
+                a_dense[a.rowval[index] * moves + column] = a.nzval[index];
+            }
+        }
+        // At most `moves` independent active constraints: the KKT system is at most 2 moves square.
+        let dimension = 2 * moves;
         Self {
             moves,
             max_iterations: max_iterations.max(1),
             solver,
+            a_dense,
+            active: vec![false; 4 * moves],
+            warm: false,
+            certified: false,
+            rows: Vec::with_capacity(moves),
+            kkt: vec![0.0; dimension * dimension],
+            kkt_rhs: vec![0.0; dimension],
             b,
             x: vec![0.0; moves],
             objective: 0.0,
@@ -287,8 +332,14 @@ impl PedalQp {
         }
     }
 
-    /// Solves the program as last set.
+    /// Solves the program as last set: by the last solution's active set when it passes the optimality
+    /// check, else by Clarabel.
     pub fn solve(&mut self) -> QpOutcome {
+        if self.warm && self.solve_active_set() {
+            self.certified = true;
+            return QpOutcome::Solved;
+        }
+        self.certified = false;
         self.solver.solve();
         let solution = &self.solver.solution;
         if solution.status != SolverStatus::Solved {
@@ -299,7 +350,116 @@ impl PedalQp {
         }
         self.x.copy_from_slice(&solution.x);
         self.objective = solution.obj_val;
+        // Active: the multiplier outweighs the slack (complementarity makes one of them about 0).
+        for ((active, z), s) in self.active.iter_mut().zip(&solution.z).zip(&solution.s) {
+            *active = z > s;
+        }
+        self.warm = true;
         QpOutcome::Solved
+    }
+
+    /// The equality-constrained program of the active set guessed in `active`, solved by Gaussian elimination
+    /// with partial pivoting on its KKT system `[P Aᵀ; A 0] [u; λ] = [-q; b]`; true (and `x`, `objective` set)
+    /// when its point meets every constraint and every multiplier is >= 0, i.e. it is the program's optimum.
+    fn solve_active_set(&mut self) -> bool {
+        let n = self.moves;
+        self.rows.clear();
+        for (row, &active) in self.active.iter().enumerate() {
+            if active {
+                if self.rows.len() == n {
+                    // More active constraints than moves: dependent, not a system to solve.
+                    return false;
+                }
+                self.rows.push(row);
+            }
+        }
+        let d = n + self.rows.len();
+        let kkt = &mut self.kkt[..d * d];
+        kkt.fill(0.0);
+        for j in 0..n {
+            for i in 0..=j {
+                let value = self.p_upper[upper_index(i, j)];
+                kkt[i * d + j] = value;
+                kkt[j * d + i] = value;
+            }
+        }
+        for (k, &row) in self.rows.iter().enumerate() {
+            for j in 0..n {
+                let value = self.a_dense[row * n + j];
+                kkt[(n + k) * d + j] = value;
+                kkt[j * d + n + k] = value;
+            }
+        }
+        let rhs = &mut self.kkt_rhs[..d];
+        for (r, q) in rhs.iter_mut().zip(&self.q) {
+            *r = -q;
+        }
+        for (k, &row) in self.rows.iter().enumerate() {
+            rhs[n + k] = self.b[row];
+        }
+        if !solve_dense(kkt, rhs, d) {
+            return false;
+        }
+        let (u, multipliers) = rhs.split_at(n);
+        if !u.iter().chain(multipliers).all(|v| v.is_finite())
+            || multipliers.iter().any(|&lambda| lambda < -DUAL_TOLERANCE)
+        {
+            return false;
+        }
+        let feasible = self.a_dense.chunks_exact(n).zip(&self.b).all(|(row, b)| {
+            row.iter().zip(u).map(|(a, u)| a * u).sum::<f64>() - b <= PRIMAL_TOLERANCE
+        });
+        if !feasible {
+            return false;
+        }
+        let mut objective = 0.0;
+        for j in 0..n {
+            let mut p_u = 0.0;
+            for (i, u_i) in u.iter().enumerate() {
+                let (low, high) = if i <= j { (i, j) } else { (j, i) };
+                p_u += self.p_upper[upper_index(low, high)] * u_i;
+            }
+            objective += u[j] * (0.5 * p_u + self.q[j]);
+        }
+        self.x.copy_from_slice(u);
+        self.objective = objective;
+        true
+    }
+
+    /// Forgets the active-set guess: the next solve is Clarabel's.
+    pub fn forget_active_set(&mut self) {
+        self.warm = false;
+        self.active.fill(false);
+    }
+
+    /// The active-set guess (None: no guess), for an FMU state.
+    pub fn active_set(&self) -> Option<&[bool]> {
+        self.warm.then_some(&self.active[..])
+    }
+
+    /// Takes an active-set guess from [`Self::active_set`] of a program of the same size; refuses another
+    /// size and then changes nothing.
+    pub fn set_active_set(&mut self, active: Option<&[bool]>) -> Result<(), String> {
+        match active {
+            None => self.forget_active_set(),
+            Some(active) if active.len() == self.active.len() => {
+                self.active.copy_from_slice(active);
+                self.warm = true;
+            }
+            Some(active) => {
+                return Err(format!(
+                    "an active set of {} constraints for a program with {}",
+                    active.len(),
+                    self.active.len()
+                ))
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the last solve was the active set's (Clarabel was not called).
+    pub fn certified(&self) -> bool {
+        self.certified
     }
 
     /// The last solution (fractions of the stroke).
@@ -312,9 +472,13 @@ impl PedalQp {
         self.max_iterations
     }
 
-    /// Clarabel's iterations on the last solve.
+    /// Clarabel's iterations on the last solve (0 when the active set solved it).
     pub fn iterations(&self) -> u32 {
-        self.solver.solution.iterations
+        if self.certified {
+            0
+        } else {
+            self.solver.solution.iterations
+        }
     }
 
     /// The last solution's ½ uᵀ P u + qᵀ u.
@@ -347,6 +511,52 @@ fn constraint_matrix(moves: usize) -> CscMatrix<f64> {
         colptr.push(rowval.len());
     }
     CscMatrix::new(4 * moves, moves, colptr, rowval, nzval)
+}
+
+/// Solves the `d` x `d` system `matrix x = rhs` (row-major) in place by Gaussian elimination with partial
+/// pivoting: `rhs` becomes x. False when a pivot is (relatively) zero.
+fn solve_dense(matrix: &mut [f64], rhs: &mut [f64], d: usize) -> bool {
+    let scale = matrix.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    if scale <= 0.0 || !scale.is_finite() {
+        return false;
+    }
+    for col in 0..d {
+        let pivot_row = (col..d)
+            .max_by(|&a, &b| {
+                matrix[a * d + col]
+                    .abs()
+                    .total_cmp(&matrix[b * d + col].abs())
+            })
+            .unwrap_or(col);
+        let pivot = matrix[pivot_row * d + col];
+        if pivot.abs() <= PIVOT_TOLERANCE * scale {
+            return false;
+        }
+        if pivot_row != col {
+            for j in 0..d {
+                matrix.swap(col * d + j, pivot_row * d + j);
+            }
+            rhs.swap(col, pivot_row);
+        }
+        for row in col + 1..d {
+            let factor = matrix[row * d + col] / pivot;
+            if factor == 0.0 {
+                continue;
+            }
+            for j in col..d {
+                matrix[row * d + j] -= factor * matrix[col * d + j];
+            }
+            rhs[row] -= factor * rhs[col];
+        }
+    }
+    for row in (0..d).rev() {
+        let mut value = rhs[row];
+        for j in row + 1..d {
+            value -= matrix[row * d + j] * rhs[j];
+        }
+        rhs[row] = value / matrix[row * d + row];
+    }
+    true
 }
 
 fn fill_rhs(bounds: &PedalBounds, b: &mut [f64]) {
@@ -412,6 +622,56 @@ mod tests {
         let p = [2.0, 0.0, 2.0, 0.0, 0.0, 2.0];
         qp.set_data(&p, &[-1.0, -4.0, 3.0], &PedalBounds::open(3));
         assert_eq!(qp.solve(), QpOutcome::Failed("MaxIterations"));
+    }
+
+    /// The tiny case of the first test, solved again with slightly moved data: the active set (the upper bound
+    /// on u1, the rise into move 1, the fall into move 2) stays, so the warm start solves it without Clarabel,
+    /// exactly; data that move the optimum off a bound go back to Clarabel.
+    #[test]
+    fn the_last_active_set_solves_the_next_program_when_it_still_holds() {
+        let mut qp = PedalQp::new(3, 50);
+        let mut p = vec![0.0; 6];
+        for j in 0..3 {
+            p[upper_index(j, j)] = 2.0;
+        }
+        let bounds = PedalBounds {
+            upper: vec![1.0, 1.0, 1.0],
+            rise: vec![1.0, 0.5, 1.0],
+            fall: vec![1.0, 1.0, 0.05],
+            now: 0.2,
+        };
+        qp.set_data(&p, &[-0.6, -4.0, -1.8], &bounds);
+        assert_eq!(qp.solve(), QpOutcome::Solved);
+        assert!(!qp.certified(), "the first solve is Clarabel's");
+        // Same active set: u = (0.5, 1, 0.95) still; the objective moves with q.
+        let q = [-0.62, -4.1, -1.85];
+        qp.set_data(&p, &q, &bounds);
+        assert_eq!(qp.solve(), QpOutcome::Solved);
+        assert!(qp.certified(), "the active set still holds");
+        assert_eq!(qp.iterations(), 0);
+        for (got, want) in qp.solution().iter().zip([0.5, 1.0, 0.95]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", qp.solution());
+        }
+        let objective: f64 = [0.5, 1.0, 0.95]
+            .iter()
+            .zip(q)
+            .map(|(u, q)| u * u + q * u)
+            .sum();
+        assert!((qp.objective() - objective).abs() < 1e-12);
+        // Unconstrained optimum inside: the old active set's multipliers turn negative, Clarabel solves.
+        qp.set_data(&p, &[-0.6, -0.8, -0.8], &bounds);
+        assert_eq!(qp.solve(), QpOutcome::Solved);
+        assert!(!qp.certified(), "the active set changed");
+        for (got, want) in qp.solution().iter().zip([0.3, 0.4, 0.4]) {
+            assert!((got - want).abs() < 1e-5, "{:?}", qp.solution());
+        }
+        // And that (empty) active set then solves the next interior case.
+        qp.set_data(&p, &[-0.62, -0.82, -0.8], &bounds);
+        assert_eq!(qp.solve(), QpOutcome::Solved);
+        assert!(qp.certified());
+        for (got, want) in qp.solution().iter().zip([0.31, 0.41, 0.4]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", qp.solution());
+        }
     }
 
     #[test]

@@ -106,6 +106,10 @@ pub struct MpcSnapshot {
     bank: Vec<(ObserverState, u64, u8)>,
     fallback: PidDriver,
     state: MpcState,
+    /// Each program's active-set guess (index 0: gas, 1: brake; `None`: none), so that a restored MPC solves
+    /// its next programs as the saved one would.
+    #[serde(default)]
+    active_sets: [Option<Vec<bool>>; 2],
 }
 
 impl MpcDriver {
@@ -121,6 +125,7 @@ impl MpcDriver {
                 .collect(),
             fallback: self.fallback.clone(),
             state: self.state.clone(),
+            active_sets: [0, 1].map(|i| self.programs[i].active_set().map(<[bool]>::to_vec)),
         }
     }
 
@@ -177,6 +182,13 @@ impl MpcDriver {
             return Err("the MPC state holds a pedal outside 0-100 %".to_string());
         }
         self.check_clock(saved)?;
+        let rows = 4 * self.q.len();
+        if let Some(active) = saved.active_sets.iter().flatten().find(|a| a.len() != rows) {
+            return Err(format!(
+                "the MPC state's active set has {} constraints, not this MPC's {rows}",
+                active.len()
+            ));
+        }
         let mut fallback = self.fallback.clone();
         fallback.restore(&saved.fallback)?;
         // A filter that refuses its state would leave the ones before it restored: restore them into a copy.
@@ -189,6 +201,10 @@ impl MpcDriver {
         self.bank = bank;
         self.fallback = fallback;
         self.state.clone_from(state);
+        for (program, active) in self.programs.iter_mut().zip(&saved.active_sets) {
+            // The lengths were checked above.
+            program.set_active_set(active.as_deref())?;
+        }
         Ok(())
     }
 
@@ -248,7 +264,8 @@ impl MpcDriver {
             && stats.fallback_samples <= samples
             && stats.pedal_switches <= samples
             && stats.programs_solved <= 2 * samples
-            && stats.iterations <= stats.programs_solved.saturating_mul(max_iterations);
+            && stats.iterations <= stats.programs_solved.saturating_mul(max_iterations)
+            && stats.programs_certified <= stats.programs_solved;
         if !counts_ok || !stats_ok {
             return refuse(format!(
                 "counts (started {}, {} samples in neutral, {} engaged, statistics {stats:?}) do not fit its {samples} \

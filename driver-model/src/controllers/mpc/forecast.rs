@@ -69,6 +69,7 @@ impl MpcDriver {
 
     /// Runs every observer of the bank up to the perceived present (each measures at its own model samples)
     /// and makes the freshest the anchor.
+    #[inline(never)]
     pub(super) fn observe(&mut self, perceived_sample: u64, speed_mps: f64) {
         let k = self.ticks_per_sample as u64;
         let m = self.observer_step_ticks as u64;
@@ -127,6 +128,7 @@ impl MpcDriver {
     /// time into the gear the selector picks; with `shift_forecast` the selector (thesis Alg. 1, with its
     /// lockout) then runs on the desired speed, so that the plan sees the traction interruptions and the
     /// higher gears' weaker pull coming; without it the gear is held.
+    #[inline(never)]
     pub(super) fn prepare_ticks(&mut self, phase_now: GearPhase, seen: &Perception) {
         let k = self.ticks_per_sample as u64;
         let m = self.ticks_per_step;

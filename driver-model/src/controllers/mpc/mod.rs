@@ -126,7 +126,6 @@ pub struct MpcDriver {
     lockout_ticks: usize,
     shift_forecast: bool,
     lead_s: f64,
-    error_decay_s: f64,
     preview_step_s: f64,
 
     // Weights (per second where they are rates) and limits, in fractions of the stroke.
@@ -159,6 +158,12 @@ pub struct MpcDriver {
     error_weight: Vec<f64>,
     /// Per move x step: the speed's sensitivity to the move (row-major moves x steps).
     sensitivity: Vec<f64>,
+    /// Per move: its state in the sensitivities' simulation (row-major moves x states), and its first model
+    /// sample.
+    move_states: Vec<f64>,
+    move_first_step: Vec<usize>,
+    /// The speed error's weight decay exp(-t / mpc_error_decay) at t = 0, 1, ... ticks from now.
+    decay_by_ticks: Vec<f64>,
     x: Vec<f64>,
     x_next: Vec<f64>,
     p_upper: Vec<f64>,
@@ -296,7 +301,6 @@ impl MpcDriver {
             lockout_ticks: (prediction.shift_lockout_s() / tick_s).round() as usize,
             shift_forecast: mpc.shift_forecast,
             lead_s: mpc.lead_s,
-            error_decay_s: mpc.error_decay_s,
             preview_step_s: common.preview_step_s,
             speed_weight: mpc.speed_weight,
             effort_weight: [mpc.gas_weight, mpc.brake_weight],
@@ -319,6 +323,11 @@ impl MpcDriver {
             reference: vec![0.0; max_steps],
             error_weight: vec![0.0; max_steps],
             sensitivity: vec![0.0; moves * max_steps],
+            move_states: vec![0.0; moves * n],
+            move_first_step: vec![0; moves],
+            decay_by_ticks: (0..=max_ticks)
+                .map(|ticks| (-(ticks as f64 * tick_s) / mpc.error_decay_s).exp())
+                .collect(),
             x: vec![0.0; n],
             x_next: vec![0.0; n],
             p_upper: vec![0.0; moves * (moves + 1) / 2],

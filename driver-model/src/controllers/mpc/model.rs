@@ -280,6 +280,16 @@ impl PredictionModel {
         self.output_scale(gear) * self.normalised_output(x, affine)
     }
 
+    /// C, the output row before the gear's scale.
+    pub fn output_coefficients(&self) -> &[f64] {
+        &self.c
+    }
+
+    /// s, the state update's gain on the squared speed (empty: none).
+    pub fn speed_squared_gain(&self) -> &[f64] {
+        &self.speed_squared
+    }
+
     /// The row of y = h x in `gear`: V(n) C, into `h`.
     pub fn output_row(&self, gear: u8, h: &mut [f64]) {
         let scale = self.output_scale(gear);

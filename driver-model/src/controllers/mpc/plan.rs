@@ -1,6 +1,9 @@
 //! One pedal's quadratic program, built and solved: when the pedal can be pressed (the final stage run ahead),
 //! the move blocks and their bounds, the inputs per model sample, the free response, the sensitivities of the
 //! speed to each move, and the program's matrices.
+//!
+//! Each stage is kept out of line (`#[inline(never)]`, one call per program) so that a profile of a release
+//! build names it (docs/benchmarks.md).
 
 use super::qp::{upper_index, QpOutcome};
 use super::{MpcDriver, Plan, NEGLIGIBLE, NO_PLAN, OFF};
@@ -59,6 +62,7 @@ impl MpcDriver {
 
     /// When can this pedal be pressed, and how does the other come off? The final stage, run ahead: the first
     /// future sample the pedal can be above 0, with the other pedal's release up to it in `other_release`.
+    #[inline(never)]
     fn foot_ahead(&mut self, pedal: Pedal, stage: &HumanLimits, future_samples: usize) -> usize {
         let mut ahead = stage.clone();
         let mut free_from = future_samples;
@@ -90,6 +94,7 @@ impl MpcDriver {
     /// Moves: block boundaries in samples from now, growing linearly in length, and each move's bounds (rates,
     /// off until the foot is on the pedal, or off as fast as it can be when `forced_off`). Returns the first
     /// move the pedal can make.
+    #[inline(never)]
     fn set_moves(
         &mut self,
         horizon: &Horizon,
@@ -141,6 +146,7 @@ impl MpcDriver {
     }
 
     /// Pedals per tick from now: the move or the other pedal's release.
+    #[inline(never)]
     fn set_tick_pedals(&mut self, pedal: Pedal, horizon: &Horizon) {
         let k = self.ticks_per_sample;
         let Horizon {
@@ -179,6 +185,7 @@ impl MpcDriver {
     }
 
     /// Inputs per model sample: a known part and the moves' weights; the gas with the observer's gain.
+    #[inline(never)]
     fn set_step_inputs(&mut self, pedal: Pedal, horizon: &Horizon) {
         let m = self.ticks_per_step;
         let Horizon {
@@ -216,6 +223,7 @@ impl MpcDriver {
     }
 
     /// The free response (the speed with the moves at 0) and the weight of each model sample's speed error.
+    #[inline(never)]
     fn free_response(&mut self, horizon: &Horizon) {
         let m = self.ticks_per_step;
         let known = horizon.known;
@@ -235,7 +243,8 @@ impl MpcDriver {
             // The drag's tangent at the desired speed: the speed the plan aims at.
             self.model
                 .add_speed_squared(&self.x, &mut self.x_next, gear, reference.max(0.0), true);
-            self.x.copy_from_slice(&self.x_next);
+            // `step` overwrites all of `x_next`: a swap, not a copy (a copy of a runtime length is a call).
+            std::mem::swap(&mut self.x, &mut self.x_next);
             let next_gear = self.tick_gear[end];
             if next_gear != gear && self.model.rescales_at_shifts() {
                 self.model
@@ -247,10 +256,10 @@ impl MpcDriver {
             // A stop: a predicted speed at or below 0 is no error (the truck stands; the linear model would
             // go on backwards and ask for gas to hold it at 0).
             let stands = reference <= 0.0 && self.y_free[step] <= 0.0;
-            let from_now_s = ((step + 1) * m).saturating_sub(known) as f64 * self.tick_s;
             // Near errors weigh most: the far end of the horizon, where the prediction is least sure, is for
-            // seeing what comes (a step, a stop), not for fine tracking.
-            let decay = (-from_now_s / self.error_decay_s).exp();
+            // seeing what comes (a step, a stop), not for fine tracking. (`decay_by_ticks`: exp(-t / decay),
+            // tabulated once.)
+            let decay = self.decay_by_ticks[((step + 1) * m).saturating_sub(known)];
             self.error_weight[step] = if influenced && !stands {
                 self.speed_weight * self.step_s * decay
             } else {
@@ -259,42 +268,81 @@ impl MpcDriver {
         }
     }
 
-    /// Sensitivities of the speed to each move.
+    /// Sensitivities of the speed to each move: every move's zero-state response to its weights, all moves
+    /// stepped together through each model sample (the same arithmetic as `PredictionModel::step` and
+    /// `PredictionModel::add_speed_squared` without the affine parts, in one loop: the per-call work was most
+    /// of it for a model of two states).
+    #[inline(never)]
     fn sensitivities(&mut self, pedal: Pedal, horizon: &Horizon) {
         let m = self.ticks_per_step;
+        let n = self.model.state_count();
         let Horizon { steps, moves, .. } = *horizon;
-        for j in 0..moves {
-            self.x.fill(0.0);
-            let mut gear = self.state.observer_gear;
-            for step in 0..steps {
-                let weight = self.step_weight[step * moves + j];
-                let (gas_in, brake_in) = match pedal {
-                    Pedal::Accelerator => (weight, 0.0),
-                    Pedal::Brake => (0.0, weight),
-                };
-                self.model
-                    .step(&self.x, &mut self.x_next, gas_in, brake_in, false);
-                self.model.add_speed_squared(
-                    &self.x,
-                    &mut self.x_next,
-                    gear,
-                    self.reference[step].max(0.0),
-                    false,
-                );
-                self.x.copy_from_slice(&self.x_next);
-                let next_gear = self.tick_gear[(step + 1) * m - 1];
-                if next_gear != gear && self.model.rescales_at_shifts() {
-                    self.model
-                        .rescale_for_gear_change(&mut self.x, gear, next_gear, false);
+        let states = &mut self.move_states[..moves * n];
+        states.fill(0.0);
+        // Before a move's first model sample its response is exactly 0.
+        for (j, first) in self.move_first_step[..moves].iter_mut().enumerate() {
+            *first = (0..steps)
+                .find(|&step| self.step_weight[step * moves + j] != 0.0)
+                .unwrap_or(steps);
+        }
+        let model = &self.model;
+        let a = model.a();
+        let column = match pedal {
+            Pedal::Accelerator => model.gas_column(),
+            Pedal::Brake => model.brake_column(),
+        };
+        let c = model.output_coefficients();
+        let drag = model.speed_squared_gain();
+        let next = &mut self.x_next;
+        let mut gear = self.state.observer_gear;
+        for step in 0..steps {
+            let nominal_mps = self.reference[step].max(0.0);
+            let next_gear = self.tick_gear[(step + 1) * m - 1];
+            let scale_now = model.output_scale(gear);
+            let rescale = (next_gear != gear && model.rescales_at_shifts())
+                .then(|| model.output_scale(gear) / model.output_scale(next_gear));
+            let scale_next = model.output_scale(next_gear);
+            for j in 0..moves {
+                if step < self.move_first_step[j] {
+                    self.sensitivity[j * steps + step] = 0.0;
+                    continue;
                 }
-                gear = next_gear;
-                self.sensitivity[j * steps + step] = self.model.output(&self.x, gear, false);
+                let weight = self.step_weight[step * moves + j];
+                let x = &mut states[j * n..(j + 1) * n];
+                for (i, next) in next.iter_mut().enumerate() {
+                    let mut ax = 0.0;
+                    for (a, x) in a[i * n..(i + 1) * n].iter().zip(x.iter()) {
+                        ax += a * x;
+                    }
+                    *next = ax + column[i] * weight;
+                }
+                if !drag.is_empty() {
+                    let mut cx = 0.0;
+                    for (c, x) in c.iter().zip(x.iter()) {
+                        cx += c * x;
+                    }
+                    let term = 2.0 * nominal_mps * (scale_now * cx);
+                    for (next, gain) in next.iter_mut().zip(drag) {
+                        *next += gain * term;
+                    }
+                }
+                let mut y = 0.0;
+                for ((x, next), c) in x.iter_mut().zip(next.iter()).zip(c) {
+                    *x = match rescale {
+                        Some(scale) => scale * next,
+                        None => *next,
+                    };
+                    y += c * *x;
+                }
+                self.sensitivity[j * steps + step] = scale_next * y;
             }
+            gear = next_gear;
         }
     }
 
     /// The program's matrices: P = 2 (Gᵀ W G + effort + change), q = 2 (Gᵀ W (y_free - r) - change u_now e0).
     /// Returns the part of the cost that does not depend on the moves.
+    #[inline(never)]
     fn set_program_data(&mut self, index: usize, horizon: &Horizon, now_fraction: f64) -> f64 {
         let Horizon { steps, moves, .. } = *horizon;
         let effort = self.effort_weight[index] * self.sample_time_s;
@@ -338,12 +386,11 @@ impl MpcDriver {
 
     /// Solves the program set up by [`Self::set_program_data`]: its outcome, total cost and the pedal to ask
     /// for now (the first move the pedal can make).
+    #[inline(never)]
     fn solve(&mut self, index: usize, moves: usize, first_free_move: usize, constant: f64) -> Plan {
         let program = &mut self.programs[index];
-        let mut outcome = program.set_data(&self.p_upper, &self.q, &self.bounds);
-        if outcome == QpOutcome::Solved {
-            outcome = program.solve();
-        }
+        program.set_data(&self.p_upper, &self.q, &self.bounds);
+        let outcome = program.solve();
         if outcome != QpOutcome::Solved {
             return Plan { outcome, ..NO_PLAN };
         }

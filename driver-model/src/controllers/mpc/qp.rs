@@ -311,12 +311,12 @@ impl PedalQp {
     }
 
     /// Overwrites the program's data: `p_upper` the upper triangle of P (see [`upper_index`]), `q`, and the
-    /// bounds. Allocates nothing.
-    pub fn set_data(&mut self, p_upper: &[f64], q: &[f64], bounds: &PedalBounds) -> QpOutcome {
+    /// bounds. Allocates nothing. Clarabel gets them when it is asked to solve (the active set may solve the
+    /// program without it).
+    pub fn set_data(&mut self, p_upper: &[f64], q: &[f64], bounds: &PedalBounds) {
         self.p_upper.copy_from_slice(p_upper);
         self.q.copy_from_slice(q);
         fill_rhs(bounds, &mut self.b);
-        self.push_data()
     }
 
     /// Hands P, q and b to the solver.
@@ -340,6 +340,9 @@ impl PedalQp {
             return QpOutcome::Solved;
         }
         self.certified = false;
+        if let QpOutcome::Failed(refused) = self.push_data() {
+            return QpOutcome::Failed(refused);
+        }
         self.solver.solve();
         let solution = &self.solver.solution;
         if solution.status != SolverStatus::Solved {
@@ -593,7 +596,7 @@ mod tests {
             fall: vec![1.0, 1.0, 0.05],
             now: 0.2,
         };
-        assert_eq!(qp.set_data(&p, &q, &bounds), QpOutcome::Solved);
+        qp.set_data(&p, &q, &bounds);
         assert_eq!(qp.solve(), QpOutcome::Solved);
         let u = qp.solution();
         for (got, want) in u.iter().zip([0.5, 1.0, 0.95]) {

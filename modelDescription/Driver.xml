@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-driver/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-driver -->
-<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{0722f132-32e4-77b1-ddcb-5da766412726}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{fd19242b-8c97-29d0-5624-0ccd4960dec1}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Driver" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -370,10 +370,14 @@
       <Real unit="s" min="0.1" max="100" start="1"/>
     </ScalarVariable>
     <!-- 71 -->
+    <ScalarVariable name="derivative_filter_time_constant" valueReference="153" description="PID: the low-pass time constant on both PIDs' derivative of the measured speed, 0 to 5 s; 0 = unfiltered" causality="parameter" variability="fixed">
+      <Real unit="s" min="0" max="5" start="0.05"/>
+    </ScalarVariable>
+    <!-- 72 -->
     <ScalarVariable name="hold_accelerator" valueReference="160" description="controller = hold: accelerator pedal position held, 0 to 100 %" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
     </ScalarVariable>
-    <!-- 72 -->
+    <!-- 73 -->
     <ScalarVariable name="hold_brake" valueReference="161" description="controller = hold: brake pedal position held, 0 to 100 %" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
     </ScalarVariable>

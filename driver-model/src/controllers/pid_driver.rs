@@ -33,6 +33,9 @@ pub struct PidSettings {
     pub brake_ki: f64,
     /// Brake PID derivative gain on the measured speed [% per m/s²].
     pub brake_kd: f64,
+    /// The derivative's first-order low-pass time constant, both PIDs \[s\] (0: the raw derivative).
+    #[serde(default)]
+    pub derivative_filter_time_constant_s: f64,
     /// Pedal filter: low-pass time constant \[s\].
     pub pedal_filter_time_constant_s: f64,
     /// Pedal filter: largest change per driver sample [%].
@@ -52,6 +55,7 @@ impl PidSettings {
         brake_kp: 20.0,
         brake_ki: 2.0,
         brake_kd: 2.0,
+        derivative_filter_time_constant_s: 0.05,
         pedal_filter_time_constant_s: 0.15,
         pedal_filter_max_step_pct: 3.0,
         lock_threshold_pct: 7.0,
@@ -140,6 +144,15 @@ parameter_table!(
             "PID: brake derivative gain on the measured speed, {range}"
         ),
         real(
+            derivative_filter_time_constant_s,
+            "derivative_filter_time_constant",
+            153,
+            0.0,
+            5.0,
+            "s",
+            "PID: the low-pass time constant on both PIDs' derivative of the measured speed, {range}; 0 = unfiltered"
+        ),
+        real(
             pedal_filter_time_constant_s,
             "pedal_filter_time_constant",
             113,
@@ -195,13 +208,15 @@ impl PidDriver {
                 pid.gas_ki,
                 pid.gas_kd,
                 common.integration_band_mps,
-            ),
+            )
+            .with_derivative_filter(pid.derivative_filter_time_constant_s),
             brake: Pid::new(
                 pid.brake_kp,
                 pid.brake_ki,
                 pid.brake_kd,
                 common.integration_band_mps,
-            ),
+            )
+            .with_derivative_filter(pid.derivative_filter_time_constant_s),
             gas_filter: PedalFilter::new(
                 pid.pedal_filter_time_constant_s,
                 pid.pedal_filter_max_step_pct,

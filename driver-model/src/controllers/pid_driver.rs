@@ -196,7 +196,49 @@ pub struct PidDriver {
     ratio: Option<RatioEstimate>,
     reference_total_ratio: f64,
     sample_time_s: f64,
+    /// The last perceived speed [m/s], for the acceleration the driver feels; `None` before the first sample.
+    #[serde(default)]
+    previous_speed_mps: Option<f64>,
+    /// The perceived acceleration, low-passed over [`FELT_ACCELERATION_TIME_CONSTANT_S`] [m/s²].
+    #[serde(default)]
+    felt_acceleration_mps2: f64,
+    /// How long the driver has been off the gas (at most the lock threshold) while too fast \[s\].
+    #[serde(default)]
+    coasted_s: f64,
 }
+
+/// Within this overspeed [m/s] (the suite's ±2 km/h band) a driver who is off the gas coasts while the truck
+/// slows on its own, rather than braking: the road load takes the speed off, and a brake tap there is what no
+/// one does at a steady cruise on a flat road (issue 12).
+const COAST_OVERSPEED_MPS: f64 = 2.0 / 3.6;
+
+/// Inside the coast band the brake waits until the driver has been off the gas this long \[s\] and the truck
+/// still gains speed by more than [`COAST_MAX_ACCELERATION_MPS2`]: just off the gas, the engine's torque takes a
+/// moment to fade and the speed creeps on; a downgrade that needs the brake keeps pushing it up (model choice:
+/// about a reaction time).
+const COAST_WAIT_S: f64 = 1.0;
+
+/// See [`COAST_WAIT_S`] [m/s²] (model choice: 0.05 m/s², the steady-cruise slope limit of issue 12).
+const COAST_MAX_ACCELERATION_MPS2: f64 = 0.05;
+
+/// The desired speed counts as steady when it stays within this range \[m/s\] over the whole preview (now and
+/// every point ahead): 0.05 m/s² (issue 12's steady slope) over the 5 s the default preview reaches. A target
+/// that falls is braked for as before, so the coast only acts at a cruise.
+const STEADY_PREVIEW_RANGE_MPS: f64 = 0.25;
+
+/// Whether the desired speed the driver sees now and previews ahead is steady (see
+/// [`STEADY_PREVIEW_RANGE_MPS`]).
+fn steady_ahead(seen: &Perception) -> bool {
+    let (low, high) = seen.desired_speed_ahead_mps.iter().fold(
+        (seen.desired_speed_mps, seen.desired_speed_mps),
+        |(low, high), &v| (low.min(v), high.max(v)),
+    );
+    high - low <= STEADY_PREVIEW_RANGE_MPS
+}
+
+/// How long the driver takes to feel whether the truck is slowing [s]: long enough that a sample's speed noise
+/// does not decide, short against the seconds a coast lasts (model choice).
+const FELT_ACCELERATION_TIME_CONSTANT_S: f64 = 0.5;
 
 impl PidDriver {
     /// The PID driver with the settings' gains, filter and lock threshold.
@@ -232,6 +274,9 @@ impl PidDriver {
                 .then(|| RatioEstimate::new(common.tyre_radius_m, common.start_total_ratio)),
             reference_total_ratio: pid.gas_reference_total_ratio,
             sample_time_s: common.sample_time_s,
+            previous_speed_mps: None,
+            felt_acceleration_mps2: 0.0,
+            coasted_s: 0.0,
         }
     }
 
@@ -245,6 +290,9 @@ impl PidDriver {
         if let Some(ratio) = &mut self.ratio {
             ratio.reset();
         }
+        self.previous_speed_mps = None;
+        self.felt_acceleration_mps2 = 0.0;
+        self.coasted_s = 0.0;
     }
 
     /// Takes the dynamic state of `saved` (an FMU state's, of a PID driver built with the same settings): the
@@ -261,7 +309,20 @@ impl PidDriver {
             (None, None) => {}
             _ => return Err("the state's PID driver schedules its gains otherwise".to_string()),
         }
+        if saved.previous_speed_mps.is_some_and(|v| !v.is_finite())
+            || !saved.felt_acceleration_mps2.is_finite()
+            || !(saved.coasted_s.is_finite() && saved.coasted_s >= 0.0)
+        {
+            return Err(format!(
+                "the state's PID driver last speed {:?} m/s, felt acceleration {} m/s2 or coasting time {} s is \
+                 not a finite number (the time: not negative)",
+                saved.previous_speed_mps, saved.felt_acceleration_mps2, saved.coasted_s
+            ));
+        }
         restored.lock = saved.lock;
+        restored.previous_speed_mps = saved.previous_speed_mps;
+        restored.felt_acceleration_mps2 = saved.felt_acceleration_mps2;
+        restored.coasted_s = saved.coasted_s;
         *self = restored;
         Ok(())
     }
@@ -299,6 +360,10 @@ impl PidDriver {
         let gas_may_integrate = gas_in_use && !gear.shifting && gear.answers_gas;
 
         let speed_mps = seen.speed_mps;
+        let previous_speed_mps = self.previous_speed_mps.unwrap_or(speed_mps);
+        self.previous_speed_mps = Some(speed_mps);
+        self.felt_acceleration_mps2 += ts / (FELT_ACCELERATION_TIME_CONSTANT_S + ts)
+            * ((speed_mps - previous_speed_mps) / ts - self.felt_acceleration_mps2);
         let gas_scale = match &mut self.ratio {
             Some(ratio) => {
                 ratio.observe(speed_mps, seen.gear, seen.engine_speed_rpm);
@@ -332,7 +397,20 @@ impl PidDriver {
         };
         let filtered_brake_pct = self.brake_filter.update(brake_pct, ts);
 
-        let lock = self.next_lock(filtered_gas_pct, filtered_brake_pct);
+        // Coast before braking: a little too fast, the driver lifts off the gas and lets the road load take the
+        // speed off; the brake only if that does not do it.
+        let overspeed_mps = speed_mps - reference_mps;
+        self.coasted_s = if overspeed_mps > 0.0 && filtered_gas_pct <= self.lock_threshold_pct {
+            self.coasted_s + ts
+        } else {
+            0.0
+        };
+        let coasting = overspeed_mps < COAST_OVERSPEED_MPS
+            && !stopping
+            && steady_ahead(seen)
+            && (self.coasted_s < COAST_WAIT_S
+                || self.felt_acceleration_mps2 <= COAST_MAX_ACCELERATION_MPS2);
+        let lock = self.next_lock(filtered_gas_pct, filtered_brake_pct, !coasting);
         if self.lock == Some(Pedal::Brake) && lock != self.lock {
             // The brake is for the deceleration at hand: a brake integral kept from the last stop would make the
             // next small overspeed brake at once (and hunt between the pedals). The gas integral is kept: it holds
@@ -354,17 +432,22 @@ impl PidDriver {
     }
 
     /// The lock (thesis 4.2): a pedal is used above the threshold; the lock passes to the other controller only
-    /// when its own pedal is no longer used and the other one wants to be.
-    fn next_lock(&self, gas_pct: f64, brake_pct: f64) -> Option<Pedal> {
+    /// when its own pedal is no longer used and the other one wants to be. The brake takes it only when
+    /// `may_brake` (not while the driver coasts); once it holds it, it keeps it as before.
+    fn next_lock(&self, gas_pct: f64, brake_pct: f64, may_brake: bool) -> Option<Pedal> {
         let used = |pct: f64| pct > self.lock_threshold_pct;
         match self.lock {
-            None if gas_pct > 0.0 || brake_pct > 0.0 => Some(if brake_pct >= gas_pct {
-                Pedal::Brake
-            } else {
-                Pedal::Accelerator
-            }),
+            None if gas_pct > 0.0 || (may_brake && brake_pct > 0.0) => {
+                Some(if may_brake && brake_pct >= gas_pct {
+                    Pedal::Brake
+                } else {
+                    Pedal::Accelerator
+                })
+            }
             None => None,
-            Some(Pedal::Accelerator) if !used(gas_pct) && used(brake_pct) => Some(Pedal::Brake),
+            Some(Pedal::Accelerator) if !used(gas_pct) && may_brake && used(brake_pct) => {
+                Some(Pedal::Brake)
+            }
             Some(Pedal::Brake) if !used(brake_pct) && used(gas_pct) => Some(Pedal::Accelerator),
             Some(pedal) => Some(pedal),
         }

@@ -632,4 +632,38 @@ mod tests {
         assert_eq!(driver.locked_pedal(), Some(Pedal::Accelerator));
         assert_eq!(request.brake_pct, 0.0);
     }
+
+    /// Feeds `samples` driver samples of a speed starting at `from_mps` and changing by `slope_mps2`, against a
+    /// steady desired 10 m/s (the default gains), and returns the largest brake request.
+    fn largest_brake_pct(from_mps: f64, slope_mps2: f64, samples: usize) -> f64 {
+        let mut driver = PidDriver::new(&DriverSettings::default());
+        let ts = DriverSettings::default().common.sample_time_s;
+        (0..samples)
+            .map(|k| {
+                let speed_mps = from_mps + slope_mps2 * k as f64 * ts;
+                let mut perceived = seen(speed_mps);
+                perceived.desired_speed_mps = 10.0;
+                perceived.desired_speed_ahead_mps = [10.0; crate::PREVIEW_POINTS];
+                driver
+                    .pedal_request(10.0, &perceived, IN_GEAR, Foot::On(Pedal::Accelerator))
+                    .brake_pct
+            })
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn a_little_too_fast_at_a_steady_cruise_the_driver_coasts_while_the_truck_slows() {
+        // 0.45 m/s over the target: the brake PID alone asks for 9 %, above the lock threshold.
+        assert_eq!(largest_brake_pct(10.45, -0.1, 150), 0.0);
+    }
+
+    #[test]
+    fn a_truck_that_keeps_gaining_speed_off_the_gas_gets_the_brake_inside_the_coast_band() {
+        assert!(largest_brake_pct(10.40, 0.1, 75) > 0.0);
+    }
+
+    #[test]
+    fn far_too_fast_the_driver_brakes_at_once() {
+        assert!(largest_brake_pct(11.0, -0.1, 10) > 0.0);
+    }
 }

@@ -16,14 +16,17 @@ use fmi_host::cosim::{ColumnKind, Recording, RunStats, ShortestReal};
 
 pub use plot::{plot_comparison, plot_font, plot_recording, plot_run, PlotOptions, FONT_PATH};
 pub use tables::{
-    band_check, full_accelerator_table, markdown_report, markdown_table, speed_summary, table_rows,
-    text_table, verdicts, BandCheck, TABLE_HEADER,
+    band_check, calm_pedal_misses, full_accelerator_table, markdown_report, markdown_table,
+    speed_summary, table_rows, text_table, verdicts, BandCheck, TABLE_HEADER,
 };
 
 /// RMSSE acceptance band: below this \[km/h\] (WLTP figure as commonly cited, docs/references.md).
 pub const RMSSE_LIMIT_KMH: f64 = 1.3;
 /// IWR acceptance band \[%\]: within `IWR_BAND_PCT.0 ..= IWR_BAND_PCT.1` (docs/references.md).
 pub const IWR_BAND_PCT: (f64, f64) = (-2.0, 4.0);
+
+/// Pedal pumping target: at most this many reversals beyond 2 % of travel in any 10 s, per pedal (issue 12).
+pub const PUMPING_LIMIT_PER_WINDOW: usize = 4;
 
 /// km/h per m/s.
 const KMH_PER_MPS: f64 = 3.6;
@@ -78,6 +81,11 @@ pub fn metrics_trace(recording: &Recording, roles: &Roles) -> Result<Trace, Stri
             .map(<[f64]>::to_vec)
             .ok_or_else(|| format!("no recorded column for the {what}"))
     };
+    let optional = |role: &Option<String>| {
+        role.as_deref()
+            .and_then(|name| recording.column(name))
+            .map(<[f64]>::to_vec)
+    };
     Ok(Trace {
         time_s: recording.time_s().to_vec(),
         desired_speed_mps: column(&roles.desired_speed, "desired speed")?,
@@ -85,11 +93,8 @@ pub fn metrics_trace(recording: &Recording, roles: &Roles) -> Result<Trace, Stri
         accelerator_pct: column(&roles.accelerator, "accelerator pedal")?,
         brake_pct: column(&roles.brake, "brake pedal")?,
         gear: column(&roles.gear, "gear")?,
-        distance_m: roles
-            .distance
-            .as_deref()
-            .and_then(|name| recording.column(name))
-            .map(<[f64]>::to_vec),
+        distance_m: optional(&roles.distance),
+        grade: optional(&roles.grade),
     })
 }
 
@@ -106,6 +111,7 @@ pub fn trace_from(trace: &Trace, start_s: f64) -> Trace {
         brake_pct: tail(&trace.brake_pct),
         gear: tail(&trace.gear),
         distance_m: trace.distance_m.as_ref().map(tail),
+        grade: trace.grade.as_ref().map(tail),
     }
 }
 
@@ -239,6 +245,48 @@ mod tests {
             String::from_utf8(out).unwrap(),
             "\"time\",\"h\",\"on\",\"s\"\n3.0,2.2250738585072014e-308,1,\"say \"\"hi\"\"\"\n"
         );
+    }
+
+    #[test]
+    fn the_grade_column_reaches_the_metrics_trace_and_its_tail() {
+        let columns = [
+            "desired_speed",
+            "speed",
+            "acc",
+            "brake",
+            "gear",
+            "road_grade",
+        ];
+        let mut recording = Recording::with_capacity(
+            columns
+                .iter()
+                .map(|name| (name.to_string(), ColumnKind::Real))
+                .collect(),
+            3,
+        );
+        for (row, t) in [0.0, 0.01, 0.02].into_iter().enumerate() {
+            recording.push_time(t);
+            for column in 0..columns.len() {
+                recording.push(column, if column == 5 { 0.01 * row as f64 } else { 1.0 });
+            }
+        }
+        let mut roles = Roles {
+            desired_speed: Some("desired_speed".into()),
+            speed: Some("speed".into()),
+            accelerator: Some("acc".into()),
+            brake: Some("brake".into()),
+            gear: Some("gear".into()),
+            distance: None,
+            grade: Some("road_grade".into()),
+        };
+        let trace = metrics_trace(&recording, &roles).unwrap();
+        assert_eq!(trace.grade.as_deref(), Some(&[0.0, 0.01, 0.02][..]));
+        assert_eq!(
+            trace_from(&trace, 0.01).grade.as_deref(),
+            Some(&[0.01, 0.02][..])
+        );
+        roles.grade = None;
+        assert_eq!(metrics_trace(&recording, &roles).unwrap().grade, None);
     }
 
     #[test]

@@ -325,10 +325,13 @@ fn settings_refuse_an_empty_pumping_window() {
         pumping_window_s: 0.0,
         ..MetricSettings::default()
     };
-    assert_eq!(
-        settings.validate().unwrap_err().parameter,
-        "pumping_window_s"
-    );
+    assert!(matches!(
+        settings.validate(),
+        Err(MetricsError::InvalidSetting {
+            parameter: "pumping_window_s",
+            ..
+        })
+    ));
 }
 
 #[test]

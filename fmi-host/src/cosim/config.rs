@@ -267,7 +267,7 @@ pub(crate) fn find_variable<'a>(
 }
 
 /// The names of the variables with one of these causalities, comma-separated, for error messages.
-pub(crate) fn names_with(description: &ModelDescription, causalities: &[Causality]) -> String {
+pub fn names_with(description: &ModelDescription, causalities: &[Causality]) -> String {
     let names: Vec<&str> = description
         .variables()
         .iter()

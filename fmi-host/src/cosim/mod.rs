@@ -60,8 +60,8 @@ pub mod ticks;
 use std::path::PathBuf;
 
 pub use config::{
-    parameter_value, Connection, CosimConfig, MasterOptions, ParameterValue, ParticipantConfig,
-    SignalFault, SignalFaultKind, SourceConfig, SourceFeed, VariablePath,
+    names_with, parameter_value, Connection, CosimConfig, MasterOptions, ParameterValue,
+    ParticipantConfig, SignalFault, SignalFaultKind, SourceConfig, SourceFeed, VariablePath,
 };
 pub use master::{Cosimulation, Outcome, RunResult, RunStats};
 pub use recording::{ColumnKind, Recording, ShortestReal};

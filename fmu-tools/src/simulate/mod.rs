@@ -13,8 +13,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use fmi_host::cosim::{
-    CosimConfig, Cosimulation, MasterOptions, Outcome, ParameterValue, ParticipantConfig,
-    Recording, RunStats, Signal, SourceConfig, SourceFeed, VariablePath,
+    names_with, CosimConfig, Cosimulation, MasterOptions, Outcome, ParameterValue,
+    ParticipantConfig, Recording, RunStats, Signal, SourceConfig, SourceFeed, VariablePath,
 };
 use fmi_host::fmu::{Fmu, FmuArchive, FmuError};
 use fmi_host::model_description::{
@@ -216,19 +216,7 @@ fn input_sources(
     instance: &str,
     table: &InputTable,
 ) -> Result<Vec<SourceConfig>, String> {
-    let inputs = || {
-        let names: Vec<&str> = description
-            .variables()
-            .iter()
-            .filter(|v| v.causality == Causality::Input)
-            .map(|v| v.name.as_str())
-            .collect();
-        if names.is_empty() {
-            "none".to_string()
-        } else {
-            names.join(", ")
-        }
-    };
+    let inputs = || names_with(description, &[Causality::Input]);
     let mut sources = Vec::with_capacity(table.names.len());
     for (index, name) in table.names.iter().enumerate() {
         let variable = description

@@ -257,12 +257,7 @@ pub fn config(root: &Path, system: &SspSystem) -> Result<CosimConfig, Box<dyn Er
         sources: Vec::new(),
         options: MasterOptions {
             stop_time_s: system.stop_time_s.unwrap_or(1.0),
-            record_interval_s: None,
-            recorded: None,
-            call_log: None,
-            fmu_logging: false,
-            echo_log: false,
-            signal_faults: Vec::new(),
+            ..MasterOptions::default()
         },
     })
 }

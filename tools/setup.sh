@@ -19,8 +19,9 @@ command -v cc >/dev/null 2>&1 || need_apt+=(gcc)
 # The suite's plots draw their text with DejaVu Sans.
 [ -f /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf ] || need_apt+=(fonts-dejavu-core)
 python3 -c 'import venv, ensurepip' >/dev/null 2>&1 || need_apt+=(python3-venv)
-# Ecos (ecospy, one of the masters the SSP and enumeration tests run our FMUs in) links Intel's TBB.
-ldconfig -p 2>/dev/null | grep -q 'libtbb\.so\.12' || need_apt+=(libtbb12)
+# Ecos (ecospy, one of the masters the SSP and enumeration tests run our FMUs in) links Intel's TBB. (Asked of
+# dpkg, not of ldconfig's cache, which a fresh install does not always refresh at once.)
+dpkg-query -W -f='${Status}' libtbb12 2>/dev/null | grep -q 'ok installed' || need_apt+=(libtbb12)
 if [ ${#need_apt[@]} -gt 0 ]; then
   echo "setup: installing ${need_apt[*]}"
   as_root apt-get update -qq

@@ -431,11 +431,9 @@ pub fn mpc(
 ) -> Result<MpcBenchReport, Box<dyn std::error::Error>> {
     use crate::scenario::{FmuCache, RunOverrides, Scenario, ScenarioContext};
     use drive_metrics::cycle::DriveCycle;
-    use driver_model::{
-        CommonSettings, ControllerKind, Driver, DriverInputs, DriverSettings, IdentifiedModel,
-    };
+    use driver_model::{CommonSettings, ControllerKind, Driver, DriverSettings, IdentifiedModel};
     use fmi_host::cosim::ParameterValue;
-    use vehicle_model::{EngineKind, ReferenceTruck, TruckInputs, TruckParams};
+    use vehicle_model::{EngineKind, ReferenceTruck, TruckParams};
 
     let parsed = Scenario::from_file(scenario)?;
     let context = ScenarioContext::discover(Some(fmu_dir.to_path_buf()));
@@ -481,54 +479,13 @@ pub fn mpc(
     let model = IdentifiedModel::load(&model_path)?;
     let mut driver = Driver::with_prediction_model(settings.clone(), &model)?;
     let mut truck = ReferenceTruck::new(truck_params.clone())?;
-    let ts = settings.common.sample_time_s;
-    let truck_steps = (ts / truck.params().internal_step_s).round() as usize;
-    let samples = (cycle.end_s() / ts).floor() as usize;
-    let mut sample_s = Vec::with_capacity(samples);
-    // The slowest sample: its time [s], when [s], programs solved and their iterations.
-    let mut slowest = (0.0, 0.0, 0, 0);
-    let mut squared_error = 0.0;
-    for k in 0..samples {
-        let t_s = k as f64 * ts;
-        let outputs = truck.outputs();
-        let mut ahead = [0.0; driver_model::PREVIEW_POINTS];
-        for (i, point) in ahead.iter_mut().enumerate() {
-            *point = cycle.speed_at(t_s + (i + 1) as f64 * settings.common.preview_step_s);
-        }
-        let desired_mps = cycle.speed_at(t_s);
-        squared_error += (outputs.speed_mps - desired_mps).powi(2);
-        let inputs = DriverInputs {
-            desired_speed_mps: desired_mps,
-            desired_speed_ahead_mps: ahead,
-            speed_mps: outputs.speed_mps,
-            gear: outputs.gear,
-            engine_speed_rpm: outputs.engine_speed_rpm,
-        };
-        let before = driver.mpc_stats().unwrap_or_default();
-        let started = Instant::now();
-        let pedals = driver.sample(&inputs);
-        let elapsed_s = started.elapsed().as_secs_f64();
-        sample_s.push(elapsed_s);
-        if elapsed_s > slowest.0 {
-            let after = driver.mpc_stats().unwrap_or_default();
-            slowest = (
-                elapsed_s,
-                t_s,
-                after.programs_solved - before.programs_solved,
-                after.iterations - before.iterations,
-            );
-        }
-        let truck_inputs = TruckInputs {
-            accelerator_pedal_pct: pedals.accelerator_pedal_pct,
-            brake_pedal_pct: pedals.brake_pedal_pct,
-            road_grade: cycle.grade_at(t_s),
-        };
-        for _ in 0..truck_steps {
-            truck.step(&truck_inputs);
-        }
-    }
-    let mean_us = sample_s.iter().sum::<f64>() / samples.max(1) as f64 * 1e6;
-    sample_s.sort_by(f64::total_cmp);
+    let samples = (cycle.end_s() / settings.common.sample_time_s).floor() as usize;
+    let InProcessRun {
+        sample_s,
+        mean_us,
+        slowest,
+        squared_error,
+    } = time_samples_in_process(&mut driver, &mut truck, &cycle, &settings, samples);
     let control_us = machine_jitter_us(samples, quantile(&sample_s, 0.5));
     let stats = driver.mpc_stats().ok_or("not an MPC driver")?;
     let micro = |sorted: &[f64], q: f64| quantile(sorted, q) * 1e6;
@@ -589,6 +546,83 @@ pub fn mpc(
         fmu_run,
         fmus: figures,
     })
+}
+
+/// What [`time_samples_in_process`] measured.
+struct InProcessRun {
+    /// Each sample's time [s], sorted.
+    sample_s: Vec<f64>,
+    mean_us: f64,
+    /// The slowest sample: its time [s], when [s], programs solved and their iterations.
+    slowest: (f64, f64, u64, u64),
+    /// The sum of the squared speed errors [m2/s2] over the samples.
+    squared_error: f64,
+}
+
+/// Drives `truck` over `cycle` with `driver` for `samples` samples, timing every `Driver::sample`.
+fn time_samples_in_process(
+    driver: &mut driver_model::Driver,
+    truck: &mut vehicle_model::ReferenceTruck,
+    cycle: &drive_metrics::cycle::DriveCycle,
+    settings: &driver_model::DriverSettings,
+    samples: usize,
+) -> InProcessRun {
+    use driver_model::DriverInputs;
+    use vehicle_model::TruckInputs;
+
+    let ts = settings.common.sample_time_s;
+    let truck_steps = (ts / truck.params().internal_step_s).round() as usize;
+    let mut sample_s = Vec::with_capacity(samples);
+    // The slowest sample: its time [s], when [s], programs solved and their iterations.
+    let mut slowest = (0.0, 0.0, 0, 0);
+    let mut squared_error = 0.0;
+    for k in 0..samples {
+        let t_s = k as f64 * ts;
+        let outputs = truck.outputs();
+        let mut ahead = [0.0; driver_model::PREVIEW_POINTS];
+        for (i, point) in ahead.iter_mut().enumerate() {
+            *point = cycle.speed_at(t_s + (i + 1) as f64 * settings.common.preview_step_s);
+        }
+        let desired_mps = cycle.speed_at(t_s);
+        squared_error += (outputs.speed_mps - desired_mps).powi(2);
+        let inputs = DriverInputs {
+            desired_speed_mps: desired_mps,
+            desired_speed_ahead_mps: ahead,
+            speed_mps: outputs.speed_mps,
+            gear: outputs.gear,
+            engine_speed_rpm: outputs.engine_speed_rpm,
+        };
+        let before = driver.mpc_stats().unwrap_or_default();
+        let started = Instant::now();
+        let pedals = driver.sample(&inputs);
+        let elapsed_s = started.elapsed().as_secs_f64();
+        sample_s.push(elapsed_s);
+        if elapsed_s > slowest.0 {
+            let after = driver.mpc_stats().unwrap_or_default();
+            slowest = (
+                elapsed_s,
+                t_s,
+                after.programs_solved - before.programs_solved,
+                after.iterations - before.iterations,
+            );
+        }
+        let truck_inputs = TruckInputs {
+            accelerator_pedal_pct: pedals.accelerator_pedal_pct,
+            brake_pedal_pct: pedals.brake_pedal_pct,
+            road_grade: cycle.grade_at(t_s),
+        };
+        for _ in 0..truck_steps {
+            truck.step(&truck_inputs);
+        }
+    }
+    let mean_us = sample_s.iter().sum::<f64>() / samples.max(1) as f64 * 1e6;
+    sample_s.sort_by(f64::total_cmp);
+    InProcessRun {
+        sample_s,
+        mean_us,
+        slowest,
+        squared_error,
+    }
 }
 
 /// One Driver.fmu instance with its own reference truck, for [`driver_fmus_side_by_side`].

@@ -269,8 +269,24 @@ pub fn export(
         .fold(0, gcd)
         .max(1);
     let base_s = base_us as f64 / 1e6;
-    // Connectors: (component, variable) -> (kind, type).
-    let mut connectors: BTreeMap<(String, String), (&str, &str)> = BTreeMap::new();
+    let wiring = wiring(parts)?;
+    let (elements, files) = elements_and_files(parts, &wiring, cycle_source, base_s)?;
+    let ssd = system_structure(name, parts, &wiring, &elements, base_s);
+    write_package(out, &ssd, &files)
+}
+
+/// A package's connectors, (component, variable) -> (kind, SSC type), and connections
+/// (from component, from variable, to component, to variable).
+struct Wiring {
+    connectors: BTreeMap<(String, String), (&'static str, &'static str)>,
+    connections: Vec<(String, String, String, String)>,
+    /// The spacing of the preview inputs the cycle source feeds, if it feeds any.
+    preview_step_s: Option<f64>,
+}
+
+/// The connectors and connections of the system: the scenario's, then the cycle source's.
+fn wiring(parts: &SystemParts) -> Result<Wiring, Box<dyn Error>> {
+    let mut connectors: BTreeMap<(String, String), (&'static str, &'static str)> = BTreeMap::new();
     let describe = |component: &str| -> Result<&ModelDescription, String> {
         parts
             .participants
@@ -337,8 +353,30 @@ pub fn export(
             ));
         }
     }
+    Ok(Wiring {
+        connectors,
+        connections,
+        preview_step_s,
+    })
+}
 
-    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
+/// Files of a package under their names in the zip.
+type PackageFiles = Vec<(String, Vec<u8>)>;
+
+/// The components' `ssd:Component` elements, and the files they need under `resources/` (each FMU once, a
+/// parameter set per component, the cycle source with its cycle).
+fn elements_and_files(
+    parts: &SystemParts,
+    wiring: &Wiring,
+    cycle_source: &Path,
+    base_s: f64,
+) -> Result<(String, PackageFiles), Box<dyn Error>> {
+    let Wiring {
+        connectors,
+        preview_step_s,
+        ..
+    } = wiring;
+    let mut files: PackageFiles = Vec::new();
     let mut elements = String::new();
     let mut sources: BTreeMap<PathBuf, String> = BTreeMap::new();
     let component_connectors = |component: &str| -> String {
@@ -418,7 +456,19 @@ pub fn export(
             component_connectors(CYCLE_COMPONENT),
         );
     }
-    let connection_lines: String = connections
+    Ok((elements, files))
+}
+
+/// `SystemStructure.ssd`: the elements, the connections and the default experiment with the base step.
+fn system_structure(
+    name: &str,
+    parts: &SystemParts,
+    wiring: &Wiring,
+    elements: &str,
+    base_s: f64,
+) -> String {
+    let connection_lines: String = wiring
+        .connections
         .iter()
         .map(|(a, x, b, y)| {
             format!(
@@ -431,7 +481,7 @@ pub fn export(
             )
         })
         .collect();
-    let ssd = format!(
+    format!(
         "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<ssd:SystemStructureDescription \
          xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
          xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
@@ -446,16 +496,25 @@ pub fn export(
         n = attribute(name),
         version = env!("CARGO_PKG_VERSION"),
         stop = parts.stop_time_s,
-    );
+    )
+}
 
-    let file = std::fs::File::create(out).map_err(|e| format!("{}: {e}", out.display()))?;
-    let mut zip = zip::ZipWriter::new(std::io::BufWriter::new(file));
+/// Writes the zip atomically: a package that fails half-way never has the final name (nor replaces an
+/// earlier one).
+fn write_package(out: &Path, ssd: &str, files: &PackageFiles) -> Result<(), Box<dyn Error>> {
+    let folder = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let temporary = tempfile::NamedTempFile::new_in(&folder)
+        .map_err(|e| format!("{}: {e}", folder.display()))?;
+    let mut zip = zip::ZipWriter::new(std::io::BufWriter::new(temporary));
     let options = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .last_modified_time(zip::DateTime::DEFAULT);
     zip.start_file("SystemStructure.ssd", options)?;
     zip.write_all(ssd.as_bytes())?;
-    for (name, bytes) in &files {
+    for (name, bytes) in files {
         // An FMU is a zip already: stored, not compressed again.
         let options = if name.ends_with(".fmu") {
             options.compression_method(zip::CompressionMethod::Stored)
@@ -465,6 +524,19 @@ pub fn export(
         zip.start_file(name.as_str(), options)?;
         zip.write_all(bytes)?;
     }
-    zip.finish()?.flush()?;
+    let temporary = zip
+        .finish()?
+        .into_inner()
+        .map_err(|e| format!("{}: {}", out.display(), e.error()))?;
+    // The temporary file is private (0600); a package is meant to be shared like the FMUs it holds.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(temporary.path(), std::fs::Permissions::from_mode(0o644))
+            .map_err(|e| format!("{}: {e}", out.display()))?;
+    }
+    temporary
+        .persist(out)
+        .map_err(|e| format!("{}: {}", out.display(), e.error))?;
     Ok(())
 }

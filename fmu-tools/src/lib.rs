@@ -3,9 +3,11 @@
 //! [`package`] builds the workspace's FMUs into `.fmu` archives; [`info`] describes any FMU; [`scenario`] reads a
 //! scenario file (FMUs, parameters, drive cycle, faults) into a co-simulation of the master; [`suite`] runs every
 //! scenario with every driver controller and writes [`report`]s and plots; [`ident`] identifies the simplified
-//! vehicle from the reference truck; [`bench`] and [`soak`] time and stress the FMUs.
+//! vehicle from the reference truck; [`calibrate`] calibrates the driver to any vehicle FMU (the
+//! `driver-calibration` crate); [`bench`] and [`soak`] time and stress the FMUs.
 
 pub mod bench;
+pub mod calibrate;
 pub mod golden;
 pub mod ident;
 pub mod info;

@@ -78,6 +78,9 @@ enum Command {
     Golden(fmu_tools::golden::GoldenArgs),
     /// Identify the simplified vehicle model from the reference truck FMU; write its model file, print the fits.
     Identify(fmu_tools::ident::cli::IdentifyArgs),
+    /// Calibrate the driver to any vehicle FMU by its interface (phase 1: experiments, the identified model,
+    /// the feed-forward's vehicle figures); writes DIR/model.json, identification.md, interface.json, pi_ff.json.
+    Calibrate(fmu_tools::calibrate::CalibrateArgs),
     /// Soak: hours of drive cycles back to back through the master; reports NaN, memory and the end time.
     Soak {
         /// The scenario whose FMUs and parameters are used.
@@ -104,7 +107,12 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    // Calibration has exit codes of its own (why it could not calibrate).
+    if let Command::Calibrate(args) = &cli.command {
+        return fmu_tools::calibrate::calibrate_command(args);
+    }
+    match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
             // The errors' messages already include their causes.
@@ -186,6 +194,12 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
         Command::Compare(args) => fmu_tools::suite::compare_command(&args)?,
         Command::Golden(args) => fmu_tools::golden::golden_command(&args)?,
         Command::Identify(args) => fmu_tools::ident::cli::identify_command(&args)?,
+        Command::Calibrate(args) => {
+            let code = fmu_tools::calibrate::calibrate_command(&args);
+            if code != ExitCode::SUCCESS {
+                return Err("calibration failed".into());
+            }
+        }
         Command::Soak {
             scenario,
             hours,

@@ -40,6 +40,11 @@
 //! from any call gives [`Outcome::Failed`] with the FMU's log messages. Either way the rows recorded so far
 //! are kept, every other participant is terminated and all are freed.
 //!
+//! # Supervised runs
+//! [`Cosimulation::run_supervised`] shows a supervisor each row before it is recorded; the supervisor may
+//! change what its [`Signal::Function`] sources give (a test driver reacting to the outputs, as a calibration's
+//! experiments do) and may end the run there ([`Outcome::Ended`]).
+//!
 //! # Connections
 //! `from -> to` joins an output to an input of the same type: Real to Real, Integer to Integer,
 //! Enumeration to Enumeration, Boolean to Boolean; and Integer to Real (exact), because a count such as a
@@ -58,7 +63,7 @@ pub use config::{
     parameter_value, Connection, CosimConfig, MasterOptions, ParameterValue, ParticipantConfig,
     SignalFault, SignalFaultKind, SourceConfig, SourceFeed, VariablePath,
 };
-pub use master::{Cosimulation, Outcome, RunResult, RunStats};
+pub use master::{Cosimulation, Outcome, RunResult, RunStats, Supervision};
 pub use recording::{ColumnKind, Recording};
 pub use signal::{Signal, Steps, TimeFunction};
 

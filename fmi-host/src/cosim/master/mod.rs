@@ -111,6 +111,15 @@ struct Plan {
     inputs: InputBuffers,
 }
 
+/// What a supervisor ([`Cosimulation::run_supervised`]) decides at a record tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Supervision {
+    /// Go on stepping.
+    Continue,
+    /// End the run here: the row of this tick is recorded, nothing steps at it.
+    End,
+}
+
 /// A co-simulation with every name resolved to a value reference, ready to [`Self::run`].
 #[derive(Debug)]
 pub struct Cosimulation {
@@ -120,6 +129,9 @@ pub struct Cosimulation {
     signals: Vec<Signal>,
     columns: Vec<Column>,
     recording: Recording,
+    /// The values a supervisor is shown at a record tick, one per recorded column (scratch, kept so that a
+    /// supervised run allocates nothing per tick).
+    observed: Vec<f64>,
     base_tick_us: u64,
     stop_tick: u64,
     record_period_ticks: u64,
@@ -140,6 +152,12 @@ pub enum Outcome {
         /// Why, in words.
         reason: String,
     },
+    /// The run's supervisor ([`Cosimulation::run_supervised`]) ended it at `time_s`, before the stop time; the
+    /// row of `time_s` is the last one recorded.
+    Ended {
+        /// The communication point at which it ended \[s\].
+        time_s: f64,
+    },
     /// An FMI call failed (fmi2Error, fmi2Fatal, or fmi2Pending, which this master does not handle); the
     /// results up to `time_s` are kept.
     Failed {
@@ -158,6 +176,11 @@ impl Outcome {
         matches!(self, Self::Completed)
     }
 
+    /// Whether the supervisor ended the run.
+    pub fn is_ended(&self) -> bool {
+        matches!(self, Self::Ended { .. })
+    }
+
     /// Whether an FMI call failed.
     pub fn is_failed(&self) -> bool {
         matches!(self, Self::Failed { .. })
@@ -173,6 +196,7 @@ impl std::fmt::Display for Outcome {
                 time_s,
                 reason,
             } => write!(f, "stopped at t = {time_s} s by {participant}: {reason}"),
+            Self::Ended { time_s } => write!(f, "ended by its supervisor at t = {time_s} s"),
             Self::Failed {
                 participant,
                 time_s,

@@ -14,7 +14,11 @@ use crate::fmu::{FmiError, Instance, InstanceOptions, LogRecord, Status};
 
 use super::{
     Column, Cosimulation, InputBuffers, Outcome, OutputCache, Plan, RealFeed, RunResult, RunStats,
+    Supervision,
 };
+
+/// A supervisor: called with a record tick's time \[s\] and the row's values.
+type SupervisorFn<'a> = dyn FnMut(f64, &[f64]) -> Supervision + 'a;
 
 impl Cosimulation {
     /// Instantiates and initializes every participant, steps to the stop time, terminates and frees them.
@@ -26,9 +30,27 @@ impl Cosimulation {
     }
 
     /// [`Self::run`], calling `progress` with the simulated time \[s\] about once per simulated second.
-    pub fn run_with_progress(
+    pub fn run_with_progress(self, progress: &mut dyn FnMut(f64)) -> Result<RunResult, CosimError> {
+        self.run_inner(progress, None)
+    }
+
+    /// [`Self::run`] under a supervisor: at every record tick, before the row is recorded and before anything
+    /// steps at that tick, `supervisor` is called with the tick's time \[s\] and the values of the recorded
+    /// columns in [`Self::recorded_names`] order (outputs as the cache holds them, sources at that time). It
+    /// may change what a [`crate::cosim::Signal::Function`] source gives from then on (a test driver that
+    /// reacts to the outputs: the inputs of the steps at this tick see the change) and may end the run
+    /// ([`Supervision::End`]: the row is recorded and the run ends with [`Outcome::Ended`]).
+    pub fn run_supervised(
+        self,
+        supervisor: &mut dyn FnMut(f64, &[f64]) -> Supervision,
+    ) -> Result<RunResult, CosimError> {
+        self.run_inner(&mut |_| {}, Some(supervisor))
+    }
+
+    fn run_inner(
         mut self,
         progress: &mut dyn FnMut(f64),
+        supervisor: Option<&mut SupervisorFn<'_>>,
     ) -> Result<RunResult, CosimError> {
         let started = Instant::now();
         let call_log = match &self.config.options.call_log {
@@ -52,7 +74,7 @@ impl Cosimulation {
         let loop_started = Instant::now();
         let mut counters = Counters::default();
         let (outcome, reached_tick, failed) =
-            self.step_loop(&mut instances, &mut counters, progress);
+            self.step_loop(&mut instances, &mut counters, progress, supervisor);
         let loop_wall_time_s = loop_started.elapsed().as_secs_f64();
 
         let mut outcome = outcome;
@@ -209,22 +231,32 @@ impl Cosimulation {
     fn record(&mut self, tick: u64) {
         let time_s = tick_time_s(tick, self.base_tick_us);
         self.recording.push_time(time_s);
-        for (index, column) in self.columns.iter().enumerate() {
-            let value = match *column {
-                Column::Source(source) => self.signals[source].value_at(time_s),
-                Column::Real(slot) => self.caches[slot.participant].real[slot.index],
-                Column::Integer(slot) => {
-                    f64::from(self.caches[slot.participant].integer[slot.index])
-                }
-                Column::Boolean(slot) => {
-                    if self.caches[slot.participant].boolean[slot.index] {
-                        1.0
-                    } else {
-                        0.0
-                    }
-                }
-            };
+        for index in 0..self.columns.len() {
+            let value = self.column_value(index, time_s);
             self.recording.push(index, value);
+        }
+    }
+
+    /// Fills the supervisor's view of the row of `time_s` (what [`Self::record`] would record now).
+    fn observe(&mut self, time_s: f64) {
+        for index in 0..self.columns.len() {
+            self.observed[index] = self.column_value(index, time_s);
+        }
+    }
+
+    /// The value of recorded column `index` at `time_s`: a source's, or an output's from the cache.
+    fn column_value(&self, index: usize, time_s: f64) -> f64 {
+        match self.columns[index] {
+            Column::Source(source) => self.signals[source].value_at(time_s),
+            Column::Real(slot) => self.caches[slot.participant].real[slot.index],
+            Column::Integer(slot) => f64::from(self.caches[slot.participant].integer[slot.index]),
+            Column::Boolean(slot) => {
+                if self.caches[slot.participant].boolean[slot.index] {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
         }
     }
 
@@ -235,12 +267,22 @@ impl Cosimulation {
         instances: &mut [Instance],
         counters: &mut Counters,
         progress: &mut dyn FnMut(f64),
+        mut supervisor: Option<&mut SupervisorFn<'_>>,
     ) -> (Outcome, u64, Option<usize>) {
         let base_us = self.base_tick_us;
         let mut next_progress_us = MICROS_PER_S;
         let mut tick = 0;
         loop {
             if is_due(tick, self.record_period_ticks) || tick == self.stop_tick {
+                if let Some(supervisor) = supervisor.as_mut() {
+                    let time_s = tick_time_s(tick, base_us);
+                    self.observe(time_s);
+                    let decision = supervisor(time_s, &self.observed);
+                    if decision == Supervision::End && tick != self.stop_tick {
+                        self.record(tick);
+                        return (Outcome::Ended { time_s }, tick, None);
+                    }
+                }
                 self.record(tick);
             }
             if tick == self.stop_tick {

@@ -76,6 +76,7 @@ impl Cosimulation {
             plans,
             caches,
             signals,
+            observed: vec![0.0; columns.len()],
             columns,
             recording: Recording::with_capacity(column_names, rows),
             base_tick_us: grid.base_us,

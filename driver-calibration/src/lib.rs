@@ -1,0 +1,305 @@
+//! Calibrating the driver to any FMI 2.0 co-simulation vehicle FMU by its public interface only (issue 13).
+//!
+//! [`calibrate`] runs, for one vehicle FMU:
+//!
+//! 1. the [`interface`] map: which variables are the speed, the pedals and (optional) the gear, the engine
+//!    speed and the road grade, in which units; the parameters to set; the mass;
+//! 2. the [`experiments`] through the master (`fmi-host`), a probe first and the rest designed from it, in
+//!    parallel ([`rig`], [`program`]);
+//! 3. the [`driveline`] (gears, ratios, shift speeds), the vehicle [`figures`] of the PI + feed-forward (road
+//!    load, full load, brake) and the identified [`model`] with its fits on the validation experiments.
+//!
+//! [`Calibration::files`] gives the output folder's files (`model.json`, `identification.md` with its plots,
+//! `interface.json`, `pi_ff.json`), which [`output::write_folder`] writes all at once. The tuning of the
+//! controllers and the calibrated `Driver.fmu` (phase 2) will add steps after the identification and files to
+//! the same folder.
+
+#![forbid(unsafe_code)]
+
+pub mod driveline;
+mod error;
+pub mod experiments;
+pub mod figures;
+pub mod interface;
+pub mod model;
+pub mod output;
+pub mod program;
+mod report;
+pub mod rig;
+pub mod stats;
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use fmi_host::fmu::FmuArchive;
+use serde::Serialize;
+use vehicle_ident::identified::IdentifiedModel;
+
+pub use error::CalibrationError;
+
+use driveline::DrivelineEstimate;
+use experiments::{Experiment, ProbeFindings, Role};
+use figures::VehicleFigures;
+use interface::{Interface, InterfaceMap};
+use model::FitRow;
+use output::OutputFile;
+use rig::Rig;
+
+/// Standard gravity \[m/s²\].
+const GRAVITY_MPS2: f64 = 9.81;
+
+/// What `fmu-tools calibrate` is asked to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CalibrateOptions {
+    /// The vehicle FMU.
+    pub fmu: PathBuf,
+    /// The interface map (TOML); `None`: this project's names.
+    pub interface: Option<PathBuf>,
+    /// Sample time of the experiments' records and of the identified model \[s\].
+    pub sample_time_s: f64,
+    /// The command line, recorded in the model file's provenance.
+    pub command: String,
+}
+
+impl CalibrateOptions {
+    /// The defaults for `fmu`: this project's names, a 0.1 s model.
+    pub fn new(fmu: PathBuf) -> Self {
+        Self {
+            fmu,
+            interface: None,
+            sample_time_s: 0.1,
+            command: "fmu-tools calibrate".into(),
+        }
+    }
+}
+
+/// What the calibration reports while it runs.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Progress<'a> {
+    /// A stage begins, with this many steps (experiments).
+    Stage {
+        /// The stage.
+        name: &'a str,
+        /// Its steps.
+        steps: usize,
+    },
+    /// A step of the current stage is done.
+    Step(&'a str),
+    /// The current stage is done, after this long \[s\].
+    Done(f64),
+}
+
+/// Everything phase 1 of a calibration found.
+#[derive(Debug, Clone)]
+pub struct Calibration {
+    /// The command line.
+    pub command: String,
+    /// The FMU's file name.
+    pub fmu_file: String,
+    /// What is connected.
+    pub interface: Interface,
+    /// Sample time \[s\].
+    pub sample_time_s: f64,
+    /// The vehicle's communication step \[s\].
+    pub step_s: f64,
+    /// What the probe found.
+    pub findings: ProbeFindings,
+    /// Every experiment, the probe first.
+    pub experiments: Vec<Experiment>,
+    /// The driveline.
+    pub driveline: DrivelineEstimate,
+    /// The feed-forward's figures.
+    pub figures: VehicleFigures,
+    /// The identified model.
+    pub model: IdentifiedModel,
+    /// The model's speed over each experiment.
+    pub simulated: Vec<Vec<f64>>,
+    /// The fit table.
+    pub fits: Vec<FitRow>,
+    /// Wall time per stage \[s\].
+    pub timings: Vec<(String, f64)>,
+}
+
+/// `interface.json`: what is connected and how the calibration reads the vehicle.
+#[derive(Debug, Serialize)]
+struct InterfaceReport<'a> {
+    description: &'static str,
+    fmu: &'a str,
+    command: &'a str,
+    sample_time_s: f64,
+    communication_step_s: f64,
+    #[serde(flatten)]
+    interface: &'a Interface,
+    gear_source: driveline::GearSource,
+    ratio_source: driveline::RatioSource,
+    driveline_notes: &'a [String],
+}
+
+/// Runs phase 1 of a calibration: interface, experiments, driveline, figures, model and fits.
+pub fn calibrate(
+    options: &CalibrateOptions,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<Calibration, CalibrationError> {
+    let (min_s, max_s) = vehicle_ident::identified::SAMPLE_TIME_RANGE_S;
+    let ts = options.sample_time_s;
+    let whole_us = (ts * 1e6).round();
+    if !(min_s..=max_s).contains(&ts) || (whole_us - ts * 1e6).abs() > 1e-6 {
+        return Err(CalibrationError::Options(format!(
+            "--sample-time {ts} s must be a whole number of microseconds from {min_s} to {max_s} s"
+        )));
+    }
+    let mut timings = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |stage: &str, timings: &mut Vec<(String, f64)>| {
+        let seconds = clock.elapsed().as_secs_f64();
+        timings.push((stage.to_string(), seconds));
+        progress(Progress::Done(seconds));
+        clock = Instant::now();
+    };
+
+    progress(Progress::Stage {
+        name: "interface",
+        steps: 1,
+    });
+    let fmu = FmuArchive::open(&options.fmu)
+        .and_then(FmuArchive::load)
+        .map_err(|e| CalibrationError::Fmu(e.to_string()))?;
+    let map = match &options.interface {
+        Some(path) => InterfaceMap::load(path)?,
+        None => InterfaceMap::default(),
+    };
+    let interface = map.resolve(fmu.model_description())?;
+    let rig = Rig::new(fmu, interface, ts);
+    lap("interface", &mut timings);
+
+    progress(Progress::Stage {
+        name: "probe",
+        steps: 1,
+    });
+    let probe = experiments::run(&rig, &experiments::probe())?;
+    let findings = experiments::probe_findings(&rig, &probe.record)?;
+    progress(Progress::Step(&probe.record.name));
+    lap("probe (full accelerator, coast-down)", &mut timings);
+
+    let designs = experiments::designs(&findings);
+    progress(Progress::Stage {
+        name: "experiments",
+        steps: designs.len(),
+    });
+    let rest = experiments::run_all(&rig, &designs, &|name| progress(Progress::Step(name)))?;
+    let mut all = vec![probe];
+    all.extend(rest);
+    lap(
+        &format!("{} experiments in parallel", designs.len()),
+        &mut timings,
+    );
+
+    progress(Progress::Stage {
+        name: "identification",
+        steps: 1,
+    });
+    let estimation: Vec<&Experiment> = all.iter().filter(|e| e.role == Role::Estimation).collect();
+    let driveline = driveline::estimate(&estimation, &rig.interface, ts)?;
+    let figures = figures::estimate(&estimation, &driveline, &rig.interface)?;
+    let mut model = model::identify(&estimation, &driveline, ts)?;
+    // The grade enters as the brake that decelerates alike: a grade of 1 pulls back by g.
+    model.grade_as_brake_pct = GRAVITY_MPS2 / figures.brake.deceleration_per_pct;
+    let simulated = model::simulate_all(&model, &all)?;
+    let fits = model::fit_table(&all, &simulated);
+    model.description = format!(
+        "Vehicle model of {} identified by fmu-tools calibrate from its interface only, at {ts} s",
+        rig.interface.model_name
+    );
+    model.provenance.command = options.command.clone();
+    model.provenance.truck_parameters = model::recorded_parameters(&rig.interface.parameters);
+    model.provenance.method = format!(
+        "ARX na = 2, gas nb = 2 nk = 1, brake nb = 1 nk = 1, constant, gas offset (engine drag), speed squared \
+         (air drag); gas scaled by the gear ratio; equations of the moving vehicle; {} states; data: {} estimation \
+         experiments ({:.0} s) through the FMU's interface ({})",
+        model.state_count(),
+        estimation.len(),
+        estimation.iter().map(|e| e.record.duration_s()).sum::<f64>(),
+        rig.interface.describe()
+    );
+    model.provenance.fits = model::recorded_fits(&fits);
+    model.validate().map_err(|e| {
+        CalibrationError::NotIdentifiable(format!("the identified model is not usable: {e}"))
+    })?;
+    lap("identification", &mut timings);
+
+    Ok(Calibration {
+        command: options.command.clone(),
+        fmu_file: options.fmu.file_name().map_or_else(
+            || options.fmu.display().to_string(),
+            |n| n.to_string_lossy().into_owned(),
+        ),
+        interface: rig.interface,
+        sample_time_s: ts,
+        step_s: rig.step_s,
+        findings,
+        experiments: all,
+        driveline,
+        figures,
+        model,
+        simulated,
+        fits,
+        timings,
+    })
+}
+
+impl Calibration {
+    /// The files of the output folder: `model.json`, `interface.json`, `pi_ff.json`, `identification.md` and
+    /// its plots under `plots/`.
+    pub fn files(&self) -> Result<Vec<OutputFile>, CalibrationError> {
+        let json = |value: &dyn erased::Json| value.to_json();
+        let mut files = vec![
+            OutputFile::text(
+                "model.json",
+                self.model
+                    .to_json()
+                    .map_err(|e| CalibrationError::Output(e.to_string()))?,
+            ),
+            OutputFile::text(
+                output::MARKER_FILE,
+                json(&InterfaceReport {
+                    description:
+                        "What fmu-tools calibrate connected on this vehicle FMU and how it reads it",
+                    fmu: &self.fmu_file,
+                    command: &self.command,
+                    sample_time_s: self.sample_time_s,
+                    communication_step_s: self.step_s,
+                    interface: &self.interface,
+                    gear_source: self.driveline.gear_source,
+                    ratio_source: self.driveline.ratio_source,
+                    driveline_notes: &self.driveline.notes,
+                })?,
+            ),
+            OutputFile::text("pi_ff.json", json(&self.figures)?),
+        ];
+        files.extend(report::identification(self)?);
+        Ok(files)
+    }
+
+    /// Writes [`Self::files`] into `dir` all at once (see [`output::write_folder`]).
+    pub fn write(&self, dir: &Path) -> Result<(), CalibrationError> {
+        output::write_folder(dir, &self.files()?)
+    }
+}
+
+/// Pretty JSON of any serialisable value, as a [`CalibrationError`] when it cannot be written.
+mod erased {
+    use crate::CalibrationError;
+
+    pub trait Json {
+        fn to_json(&self) -> Result<String, CalibrationError>;
+    }
+
+    impl<T: serde::Serialize> Json for T {
+        fn to_json(&self) -> Result<String, CalibrationError> {
+            let mut text = serde_json::to_string_pretty(self)
+                .map_err(|e| CalibrationError::Output(format!("cannot write JSON: {e}")))?;
+            text.push('\n');
+            Ok(text)
+        }
+    }
+}

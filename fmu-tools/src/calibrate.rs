@@ -1,0 +1,135 @@
+//! `fmu-tools calibrate`: its arguments, the progress it shows and what it prints (the work is
+//! `driver-calibration`'s).
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use driver_calibration::{calibrate, CalibrateOptions, CalibrationError, Progress};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+/// `fmu-tools calibrate` arguments.
+#[derive(Debug, Clone, clap::Args)]
+pub struct CalibrateArgs {
+    /// The vehicle FMU (FMI 2.0 co-simulation).
+    pub fmu: PathBuf,
+    /// The interface map (TOML): which variables are the speed, the pedals, the gear, the engine speed and the
+    /// road grade, in which units, which parameters to set, the mass (docs/calibration.md). Default: this
+    /// project's names (speed, accelerator_pedal, brake_pedal, gear, engine_speed, road_grade).
+    #[arg(long)]
+    pub interface: Option<PathBuf>,
+    /// Output folder (written all at once at the end; default out/calibration/<model name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Sample time of the experiments and of the identified model [s].
+    #[arg(long, default_value_t = 0.1)]
+    pub sample_time: f64,
+    /// No progress bars (they are off anyway when stderr is not a terminal).
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl CalibrateArgs {
+    /// The options, with the command line recorded in the model file (file names only, so the same
+    /// calibration records the same command wherever it runs).
+    pub fn options(&self) -> CalibrateOptions {
+        let name = |path: &PathBuf| {
+            path.file_name().map_or_else(
+                || path.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            )
+        };
+        let mut command = format!("fmu-tools calibrate {}", name(&self.fmu));
+        if let Some(map) = &self.interface {
+            command.push_str(&format!(" --interface {}", name(map)));
+        }
+        command.push_str(&format!(" --sample-time {}", self.sample_time));
+        CalibrateOptions {
+            fmu: self.fmu.clone(),
+            interface: self.interface.clone(),
+            sample_time_s: self.sample_time,
+            command,
+        }
+    }
+}
+
+/// Runs `fmu-tools calibrate`; the exit code says why it failed (2 interface map refused, 3 the vehicle cannot
+/// be identified, 4 an FMU error in an experiment, 1 anything else).
+pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
+    let started = Instant::now();
+    let bar = if args.quiet {
+        ProgressBar::with_draw_target(None, ProgressDrawTarget::hidden())
+    } else {
+        ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr())
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix:>15} [{bar:30}] {pos}/{len} {msg} {elapsed}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    bar.enable_steady_tick(Duration::from_millis(200));
+    let stage = Mutex::new(String::new());
+    let progress = |event: Progress<'_>| match event {
+        Progress::Stage { name, steps } => {
+            bar.reset();
+            bar.set_length(steps as u64);
+            bar.set_prefix(name.to_string());
+            if let Ok(mut s) = stage.lock() {
+                *s = name.to_string();
+            }
+        }
+        Progress::Step(what) => {
+            bar.set_message(what.to_string());
+            bar.inc(1);
+        }
+        Progress::Done(seconds) => {
+            let name = stage.lock().map(|s| s.clone()).unwrap_or_default();
+            bar.println(format!("{name}: {seconds:.1} s"));
+        }
+    };
+    let options = args.options();
+    let result = calibrate(&options, &progress).and_then(|calibration| {
+        let out = args.out.clone().unwrap_or_else(|| {
+            PathBuf::from("out/calibration").join(&calibration.interface.model_name)
+        });
+        calibration.write(&out)?;
+        Ok((calibration, out))
+    });
+    bar.finish_and_clear();
+    match result {
+        Ok((calibration, out)) => {
+            println!("{}", calibration.interface.describe());
+            for note in &calibration.driveline.notes {
+                println!("  {note}");
+            }
+            println!("\n| data set | set | fit % | RMS km/h |\n|---|---|---:|---:|");
+            for row in &calibration.fits {
+                println!(
+                    "| {} | {:?} | {} | {:.2} |",
+                    row.data_set,
+                    row.role,
+                    row.fit_percent.map_or("-".into(), |f| format!("{f:.1}")),
+                    row.rms_error_kmh
+                );
+            }
+            println!(
+                "\nwrote {} (model.json, identification.md, interface.json, pi_ff.json) in {:.1} s",
+                out.display(),
+                started.elapsed().as_secs_f64()
+            );
+            ExitCode::SUCCESS
+        }
+        Err(error) => {
+            eprintln!("error: {error}");
+            eprintln!(
+                "nothing was written (see docs/calibration.md, \"When identification fails\")"
+            );
+            ExitCode::from(exit_code(&error))
+        }
+    }
+}
+
+fn exit_code(error: &CalibrationError) -> u8 {
+    error.exit_code()
+}

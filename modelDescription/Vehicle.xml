@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-vehicle/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-vehicle -->
-<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{8c66ec22-1122-a492-d9a7-da0f7228f38c}" description="Physical longitudinal model of a 4x2 tractor with semi-trailer (the reference truck): engine with full-load and motoring curves and torque lag, 12-speed AMT with automatic gear selection and traction interruption, launch clutch, service brakes, rolling resistance, air drag and grade; or (model = simplified) the time-varying linear model identified from it" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{5252a6af-b3b7-7740-8cf3-fc2062cffde2}" description="Physical longitudinal model of a 4x2 tractor with semi-trailer (the reference truck): engine with full-load and motoring curves and torque lag, 12-speed AMT with automatic gear selection and traction interruption, launch clutch, service brakes, rolling resistance, air drag and grade; or (model = simplified) the time-varying linear model identified from it" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Vehicle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%"><BaseUnit factor="0.01"/></Unit>
@@ -169,7 +169,7 @@
       <Enumeration declaredType="VehicleModel" start="1"/>
     </ScalarVariable>
     <!-- 32 -->
-    <ScalarVariable name="model_file" valueReference="121" description="Model file (JSON) of the simplified vehicle: empty = resources/simplified_model.json shipped in the FMU (identified from the 9 L, 40 t truck); a path is read relative to the working directory. Read at fmi2ExitInitializationMode" causality="parameter" variability="fixed">
+    <ScalarVariable name="model_file" valueReference="121" description="Model file (JSON) of the simplified vehicle: empty = resources/calibrated_model.json shipped in the FMU (identified by fmu-tools calibrate from the 9 L, 40 t truck); a path is read relative to the working directory. Read at fmi2ExitInitializationMode; a model of a longer sample time runs resampled to 10 ms steps" causality="parameter" variability="fixed">
       <String start=""/>
     </ScalarVariable>
     <!-- 33 -->

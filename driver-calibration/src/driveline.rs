@@ -75,6 +75,10 @@ pub struct DrivelineEstimate {
     pub ratio_source: RatioSource,
     /// Upshifts and downshifts seen.
     pub shifts: (usize, usize),
+    /// Engine speed in the old gear where each upshift began \[rpm\].
+    pub upshift_rpm: Vec<f64>,
+    /// Engine speed in the old gear where each downshift began \[rpm\].
+    pub downshift_rpm: Vec<f64>,
     /// What was done, in sentences, for the report and `interface.json`.
     pub notes: Vec<String>,
 }
@@ -412,6 +416,8 @@ pub fn estimate(
         gear_source: GearSource::GearOutput,
         ratio_source,
         shifts: (ups.len(), downs.len()),
+        upshift_rpm: ups,
+        downshift_rpm: downs,
         notes,
     })
 }
@@ -518,6 +524,8 @@ fn one_gear(
         gear_source: GearSource::OneGear,
         ratio_source,
         shifts: (0, 0),
+        upshift_rpm: Vec::new(),
+        downshift_rpm: Vec::new(),
         notes,
     }
 }
@@ -632,6 +640,39 @@ fn ratios_from_shift_speeds(shifts: &[Shift], gears: usize) -> Option<Vec<Option
         }
     }
     Some(out)
+}
+
+/// Drivelines for the tests of other modules.
+#[cfg(test)]
+pub(crate) mod tests_support {
+    use super::*;
+
+    /// One gear of ratio 1, no shifting.
+    pub fn one_gear_driveline() -> DrivelineEstimate {
+        DrivelineEstimate {
+            driveline: Driveline {
+                gear_ratios: vec![1.0],
+                identification_gear: 1,
+                identification_gear_ratio: 1.0,
+                final_drive: 1.0,
+                tyre_radius_m: NOMINAL_TYRE_RADIUS_M,
+                idle_speed_rpm: 1.0,
+                lowest_gear: 1,
+                upshift_engine_speed_rpm: 1e6,
+                downshift_engine_speed_rpm: 1.0,
+                clutch_time_s: 0.1,
+                shift_lockout_s: 0.0,
+            },
+            rpm_per_mps: vec![RPM_PER_RAD_PER_S / NOMINAL_TYRE_RADIUS_M],
+            observed: vec![true],
+            gear_source: GearSource::OneGear,
+            ratio_source: RatioSource::Virtual,
+            shifts: (0, 0),
+            upshift_rpm: Vec::new(),
+            downshift_rpm: Vec::new(),
+            notes: Vec::new(),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -27,6 +27,7 @@ pub mod program;
 mod report;
 pub mod rig;
 pub mod stats;
+pub mod structured;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -116,6 +117,8 @@ pub struct Calibration {
     pub simulated: Vec<Vec<f64>>,
     /// The fit table.
     pub fits: Vec<FitRow>,
+    /// The model structures compared: (structure, validation fit, estimation fit) \[%\].
+    pub comparison: Vec<(String, Option<f64>, Option<f64>)>,
     /// Wall time per stage \[s\].
     pub timings: Vec<(String, f64)>,
 }
@@ -201,11 +204,38 @@ pub fn calibrate(
     let estimation: Vec<&Experiment> = all.iter().filter(|e| e.role == Role::Estimation).collect();
     let driveline = driveline::estimate(&estimation, &rig.interface, ts)?;
     let figures = figures::estimate(&estimation, &driveline, &rig.interface)?;
-    let mut model = model::identify(&estimation, &driveline, ts)?;
-    // The grade enters as the brake that decelerates alike: a grade of 1 pulls back by g.
-    model.grade_as_brake_pct = GRAVITY_MPS2 / figures.brake.deceleration_per_pct;
+    // The ARX model of `fmu-tools identify`'s structure, for comparison; the structured model is the one
+    // written.
+    let arx = model::identify(&estimation, &driveline, ts)?;
+    let (start, parameters) = structured::fit(&estimation, &driveline, &figures, ts)?;
+    let (mut model, shift_note) =
+        model::choose_shift_speeds(structured::model_file(&parameters, &driveline, ts), &estimation, &driveline)?;
+    let mut driveline = driveline;
+    if let Some(note) = shift_note {
+        driveline.driveline = model.driveline.clone();
+        driveline.notes.push(note);
+    }
     let simulated = model::simulate_all(&model, &all)?;
     let fits = model::fit_table(&all, &simulated);
+    let summary = |rows: &[FitRow]| {
+        let pick = |name: &str| rows.iter().find(|r| r.data_set == name).and_then(|r| r.fit_percent);
+        (pick(model::ALL_VALIDATION), pick(model::ALL_ESTIMATION))
+    };
+    let mut comparison = Vec::new();
+    for (name, candidate) in [
+        ("ARX as `fmu-tools identify` fits it (2 poles, gas 2, brake 1, constant, gas offset, air drag), least squares", &arx),
+        ("structured model at the vehicle figures (the search's start)", &structured::model_file(&start, &driveline, ts)),
+    ] {
+        let rows = model::fit_table(&all, &model::simulate_all(candidate, &all)?);
+        let (validation_fit, estimation_fit) = summary(&rows);
+        comparison.push((name.to_string(), validation_fit, estimation_fit));
+    }
+    let (validation_fit, estimation_fit) = summary(&fits);
+    comparison.push((
+        "structured model fitted by its simulation error (written)".to_string(),
+        validation_fit,
+        estimation_fit,
+    ));
     model.description = format!(
         "Vehicle model of {} identified by fmu-tools calibrate from its interface only, at {ts} s",
         rig.interface.model_name
@@ -213,10 +243,10 @@ pub fn calibrate(
     model.provenance.command = options.command.clone();
     model.provenance.truck_parameters = model::recorded_parameters(&rig.interface.parameters);
     model.provenance.method = format!(
-        "ARX na = 2, gas nb = 2 nk = 1, brake nb = 1 nk = 1, constant, gas offset (engine drag), speed squared \
-         (air drag); gas scaled by the gear ratio; equations of the moving vehicle; {} states; data: {} estimation \
+        "longitudinal balance with first-order traction and brake lags (3 states), gas scaled by the gear ratio, \
+         engine drag as a gas offset, constant and air-drag road load; {parameters:?}; fitted by the simulation \
+         error (Nelder-Mead) from the vehicle figures; data: {} estimation \
          experiments ({:.0} s) through the FMU's interface ({})",
-        model.state_count(),
         estimation.len(),
         estimation.iter().map(|e| e.record.duration_s()).sum::<f64>(),
         rig.interface.describe()
@@ -243,6 +273,7 @@ pub fn calibrate(
         model,
         simulated,
         fits,
+        comparison,
         timings,
     })
 }

@@ -217,6 +217,11 @@ pub fn simulate(
     Ok(speed)
 }
 
+/// The fit table's line of every validation experiment joined.
+pub const ALL_VALIDATION: &str = "all validation experiments";
+/// The fit table's line of every estimation experiment joined.
+pub const ALL_ESTIMATION: &str = "all estimation experiments (seen by the fit)";
+
 /// One line of the fit table.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FitRow {
@@ -340,4 +345,81 @@ pub fn recorded_fits(rows: &[FitRow]) -> Vec<RecordedFit> {
             })
         })
         .collect()
+}
+
+/// The selector's shift speeds (thesis Algorithm 1 has one pair for every load) chosen among the deciles of
+/// those the vehicle showed, by the simulation error of the model file over the estimation experiments; a
+/// vehicle whose gearbox shifts by load gets the pair that reproduces its driving best. Gives the model and
+/// a note; one gear or no shifts leave the model as it is.
+pub fn choose_shift_speeds(
+    model: IdentifiedModel,
+    estimation: &[&Experiment],
+    driveline: &DrivelineEstimate,
+) -> Result<(IdentifiedModel, Option<String>), CalibrationError> {
+    use rayon::prelude::*;
+    if driveline.gear_count() < 2 || driveline.upshift_rpm.is_empty() {
+        return Ok((model, None));
+    }
+    let deciles = |values: &[f64]| -> Vec<f64> {
+        (1..=9)
+            .filter_map(|i| crate::stats::quantile(values, f64::from(i) / 10.0))
+            .collect()
+    };
+    let ups = deciles(&driveline.upshift_rpm);
+    let downs = if driveline.downshift_rpm.is_empty() {
+        vec![model.driveline.downshift_engine_speed_rpm]
+    } else {
+        deciles(&driveline.downshift_rpm)
+    };
+    let step = driveline
+        .rpm_per_mps
+        .windows(2)
+        .map(|w| w[1] / w[0])
+        .fold(1.0, f64::min);
+    let idle = model.driveline.idle_speed_rpm;
+    let mut pairs = Vec::new();
+    for &up in &ups {
+        for &down in &downs {
+            if down > idle && down < 0.97 * up * step {
+                pairs.push((up, down));
+            }
+        }
+    }
+    let cost = |&(up, down): &(f64, f64)| -> Result<f64, CalibrationError> {
+        let mut candidate = model.clone();
+        candidate.driveline.upshift_engine_speed_rpm = up;
+        candidate.driveline.downshift_engine_speed_rpm = down;
+        let mut sum = 0.0;
+        for e in estimation {
+            let simulated = simulate(&candidate, e)?;
+            sum += e
+                .record
+                .speed_mps
+                .iter()
+                .zip(&simulated)
+                .map(|(m, s)| (m - s).powi(2))
+                .sum::<f64>();
+        }
+        Ok(sum)
+    };
+    let costs: Vec<f64> = pairs.par_iter().map(cost).collect::<Result<_, _>>()?;
+    let Some(best) = (0..pairs.len()).min_by(|&a, &b| costs[a].total_cmp(&costs[b])) else {
+        return Ok((model, None));
+    };
+    let (up, down) = pairs[best];
+    let mut chosen = model;
+    let note = format!(
+        "shift speeds for the model's selector chosen among the deciles of those seen ({:.0}-{:.0} rpm up, \
+         {:.0}-{:.0} rpm down) by the simulation fit over the estimation experiments: up {up:.0}, down {down:.0} \
+         rpm (medians {:.0}, {:.0})",
+        ups.first().copied().unwrap_or(up),
+        ups.last().copied().unwrap_or(up),
+        downs.first().copied().unwrap_or(down),
+        downs.last().copied().unwrap_or(down),
+        chosen.driveline.upshift_engine_speed_rpm,
+        chosen.driveline.downshift_engine_speed_rpm,
+    );
+    chosen.driveline.upshift_engine_speed_rpm = up;
+    chosen.driveline.downshift_engine_speed_rpm = down;
+    Ok((chosen, Some(note)))
 }

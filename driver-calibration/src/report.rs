@@ -507,6 +507,14 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
             row.rms_error_kmh
         );
     }
+    let _ = writeln!(
+        md,
+        "\nModel structures compared (the fits of the model file each gives, as above):\n\n| structure | validation fit % \
+         | estimation fit % |\n|---|---:|---:|"
+    );
+    for (name, validation, estimation) in &c.comparison {
+        let _ = writeln!(md, "| {name} | {} | {} |", percent(*validation), percent(*estimation));
+    }
     let _ = writeln!(md);
     for (i, e) in c.experiments.iter().enumerate() {
         let name = format!("{}.png", slug(i, &e.record.name));

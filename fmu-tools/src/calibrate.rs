@@ -113,6 +113,11 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
                     row.rms_error_kmh
                 );
             }
+            println!("\n| structure | validation fit % | estimation fit % |\n|---|---:|---:|");
+            for (name, validation, estimation) in &calibration.comparison {
+                let f = |v: &Option<f64>| v.map_or("-".into(), |f| format!("{f:.1}"));
+                println!("| {name} | {} | {} |", f(validation), f(estimation));
+            }
             println!(
                 "\nwrote {} (model.json, identification.md, interface.json, pi_ff.json) in {:.1} s",
                 out.display(),

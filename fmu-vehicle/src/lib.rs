@@ -1,6 +1,7 @@
 //! `Vehicle.fmu`: the vehicle models of `vehicle-model` as an FMI 2.0 co-simulation slave: the physical
 //! reference truck, or (parameter `model = simplified`) the simplified vehicle identified from it, read from a
-//! model file (by default `resources/simplified_model.json` of the FMU).
+//! model file (by default `resources/calibrated_model.json` of the FMU, the model `fmu-tools calibrate`
+//! identifies from the 9 L, 40 t truck) and run at steps of at most 10 ms.
 //!
 //! This crate is only the variable table and a few lines of glue; every FMI function lives in `fmi-slave`.
 //! The variable names are the FMU's public interface, wired by name in simulator rigs: keep them stable.
@@ -17,8 +18,10 @@ use vehicle_model::{
     TruckParams,
 };
 
-/// The model file shipped in the FMU's `resources/` folder, used when `model_file` is empty.
-pub const SHIPPED_MODEL_FILE: &str = "simplified_model.json";
+/// The model file shipped in the FMU's `resources/` folder, used when `model_file` is empty: the model
+/// `fmu-tools calibrate` identifies from the reference truck (9 L, 40 t). The folder also holds
+/// `simplified_model.json`, the MPC's prediction model (`fmu-tools identify`), which Driver.fmu ships.
+pub const SHIPPED_MODEL_FILE: &str = "calibrated_model.json";
 
 /// `model`: which vehicle model runs (the FMU enumeration values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -148,7 +151,7 @@ impl Vehicle {
 /// Loads the simplified vehicle from `path`; the error names the path and the problem.
 fn load_simplified(path: &Path) -> Result<SimplifiedVehicle, String> {
     IdentifiedModel::load(path)
-        .and_then(SimplifiedVehicle::new)
+        .and_then(|model| SimplifiedVehicle::with_step_at_most(model, vehicle_model::FINE_STEP_S))
         .map_err(|e| {
             format!(
                 "parameter `model_file`: the model file {}: {e}",
@@ -368,7 +371,7 @@ static VARIABLES: &[Variable<Vehicle>] = &[
         "Vehicle model: reference (the physical truck) or simplified (the identified time-varying linear model of thesis 3.1.3, read from model_file; the truck parameters above do not apply to it, its model file carries its own)"),
     variable!("model_file", 121, Parameter, Fixed,
         Accessor::String { get: |m| m.model_file.as_str(), set: Some(|m, v| m.model_file = v.to_string()), start: Some("") },
-        "Model file (JSON) of the simplified vehicle: empty = resources/simplified_model.json shipped in the FMU (identified from the 9 L, 40 t truck); a path is read relative to the working directory. Read at fmi2ExitInitializationMode"),
+        "Model file (JSON) of the simplified vehicle: empty = resources/calibrated_model.json shipped in the FMU (identified by fmu-tools calibrate from the 9 L, 40 t truck); a path is read relative to the working directory. Read at fmi2ExitInitializationMode; a model of a longer sample time runs resampled to 10 ms steps"),
     variable!("fault_stop_time", 122, Parameter, Fixed,
         Accessor::settable_real(|m| m.stop_fault.time_s, |m, v| m.stop_fault.time_s = v, 0.0, Some(0.0), Some(1e9), "s", RangePolicy::Refuse),
         "Fault injection for a master's error handling: at this time [s] the FMU ends the run itself, as fault_stop_kind says; 0 = never"),

@@ -12,6 +12,7 @@ pub mod arx;
 pub mod fit;
 pub mod gear_selector;
 pub mod identified;
+pub mod resample;
 pub mod state_space;
 
 use std::fmt;

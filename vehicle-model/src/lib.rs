@@ -36,5 +36,5 @@ pub use engine::EngineKind;
 pub use error::ParamError;
 pub use gearbox::{GEAR_COUNT, GRS900_RATIOS};
 pub use params::{ranges, ParamRange, TruckParams};
-pub use simplified::{SimplifiedState, SimplifiedVehicle};
+pub use simplified::{SimplifiedState, SimplifiedVehicle, FINE_STEP_S};
 pub use truck::{ReferenceTruck, TruckInputs, TruckOutputs, TruckState};

@@ -111,7 +111,25 @@ mod model_as_json {
     }
 }
 
+/// The longest step the simplified vehicle of the FMU takes \[s\]: a model identified at 0.1 s is run at 10 ms,
+/// so that pedals a 20 ms driver changes between the model's samples act when they change (instead of the one
+/// held at the sample instant acting for the whole sample) and the speed moves every 10 ms (instead of in
+/// 0.1 s stairs whose jumps a driver's derivative reads as spikes).
+pub const FINE_STEP_S: f64 = 0.01;
+
 impl SimplifiedVehicle {
+    /// The vehicle of `model` run at steps of at most `max_step_s`: the model resampled (see
+    /// [`vehicle_ident::resample`]) when its sample time is longer and its `A` has a principal root, else the
+    /// model as it is.
+    pub fn with_step_at_most(model: IdentifiedModel, max_step_s: f64) -> Result<Self, ModelFileError> {
+        model.validate()?;
+        let parts = vehicle_ident::resample::parts_for(&model, max_step_s);
+        match vehicle_ident::resample::resampled(&model, parts) {
+            Some(fine) => Self::new(fine),
+            None => Self::new(model),
+        }
+    }
+
     /// The running state and the model (see [`SimplifiedState`]).
     pub fn state_snapshot(&self) -> SimplifiedState {
         SimplifiedState {
@@ -525,6 +543,26 @@ mod tests {
         assert_eq!(vehicle.state()[0], 0.0, "no negative speed stored up");
         vehicle.step(&gas(10.0));
         assert!(vehicle.outputs().speed_mps > 0.0, "moves at once");
+    }
+
+    #[test]
+    fn a_fine_vehicle_matches_the_model_at_its_samples_and_moves_between_them() {
+        let mut model = integrator(GearScaling::GasInput);
+        model.linear.a = vec![vec![0.98]];
+        let mut coarse = SimplifiedVehicle::new(model.clone()).unwrap();
+        let mut fine = SimplifiedVehicle::with_step_at_most(model, 0.01).unwrap();
+        assert!((fine.sample_time_s() - 0.01).abs() < 1e-15);
+        for _ in 0..5 {
+            coarse.step(&gas(30.0));
+            let before = fine.outputs().speed_mps;
+            fine.step(&gas(30.0));
+            assert!(fine.outputs().speed_mps > before, "moves within the model's sample");
+            for _ in 0..9 {
+                fine.step(&gas(30.0));
+            }
+            let (c, f) = (coarse.outputs().speed_mps, fine.outputs().speed_mps);
+            assert!((c - f).abs() < 1e-9, "{c} vs {f}");
+        }
     }
 
     #[test]

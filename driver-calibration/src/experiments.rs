@@ -21,6 +21,7 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::interface::Interface;
 use crate::program::{Phase, PhaseProgram, Until};
 use crate::rig::{Record, Rig};
 use crate::stats::{derivative, median};
@@ -261,8 +262,10 @@ pub fn interpolate(table: &[(f64, f64)], x: f64, default: f64) -> f64 {
 
 /// Reads the probe; refuses a vehicle whose speed, gear or engine speed never moves, or that does not
 /// respond to the accelerator.
-pub fn probe_findings(rig: &Rig, record: &Record) -> Result<ProbeFindings, CalibrationError> {
-    let interface = &rig.interface;
+pub fn probe_findings(
+    interface: &Interface,
+    record: &Record,
+) -> Result<ProbeFindings, CalibrationError> {
     let full = record.phase(FULL_GAS).unwrap_or(0..0);
     let speeds = &record.speed_mps;
     let first = speeds.first().copied().unwrap_or(0.0);
@@ -315,7 +318,7 @@ pub fn probe_findings(rig: &Rig, record: &Record) -> Result<ProbeFindings, Calib
         }
     }
     let ts = record.sample_time_s;
-    let half = rig.samples(0.5).max(1);
+    let half = ((0.5 / ts).round() as usize).max(1);
     let rate = derivative(speeds, ts, half);
     let full_speeds = &speeds[full.clone()];
     let full_rates = &rate[full.clone()];
@@ -595,6 +598,97 @@ mod tests {
             gear_bands: bands,
             time_to_speed: vec![(0.0, 0.0), (60.0, top)],
         }
+    }
+
+    fn interface() -> Interface {
+        let description = fmi_host::model_description::ModelDescription::parse(
+            r#"<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="Toy" guid="{toy}">
+  <CoSimulation modelIdentifier="Toy"/>
+  <ModelVariables>
+    <ScalarVariable name="accelerator_pedal" valueReference="1" causality="input" variability="continuous"><Real unit="%" max="100" start="0"/></ScalarVariable>
+    <ScalarVariable name="brake_pedal" valueReference="2" causality="input" variability="continuous"><Real unit="%" max="100" start="0"/></ScalarVariable>
+    <ScalarVariable name="speed" valueReference="3" causality="output" variability="continuous" initial="exact"><Real unit="m/s" start="0"/></ScalarVariable>
+    <ScalarVariable name="gear" valueReference="4" causality="output" variability="discrete" initial="exact"><Integer start="1"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure/>
+</fmiModelDescription>"#,
+        )
+        .unwrap();
+        crate::interface::InterfaceMap::default()
+            .resolve(&description)
+            .unwrap()
+    }
+
+    /// A probe record: `speed(k)` over 400 samples, full accelerator from sample 10 to 300, gear `gear(k)`.
+    fn probe_record(speed: impl Fn(usize) -> f64, gear: impl Fn(usize) -> i32) -> Record {
+        let n = 400;
+        Record {
+            name: "probe".into(),
+            sample_time_s: 0.1,
+            gas_pct: (0..n)
+                .map(|k| if (10..300).contains(&k) { 100.0 } else { 0.0 })
+                .collect(),
+            brake_pct: vec![0.0; n],
+            speed_mps: (0..n).map(speed).collect(),
+            gear: Some((0..n).map(gear).collect()),
+            engine_speed_rpm: None,
+            phases: vec![crate::program::PhaseMark {
+                label: FULL_GAS.into(),
+                start: 10,
+                end: 300,
+                condition_met: true,
+            }],
+        }
+    }
+
+    #[test]
+    fn a_speed_that_never_changes_is_refused_naming_the_variable() {
+        let e = probe_findings(
+            &interface(),
+            &probe_record(|_| 0.0, |k| 1 + (k / 100) as i32),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(&e, CalibrationError::NeverMoves { variable, .. } if variable == "speed"),
+            "{e}"
+        );
+        assert_eq!(e.exit_code(), 2);
+    }
+
+    #[test]
+    fn a_vehicle_that_barely_moves_at_full_accelerator_cannot_be_identified() {
+        let e = probe_findings(
+            &interface(),
+            &probe_record(|k| (k as f64 * 1e-3).min(0.2), |k| 1 + (k / 100) as i32),
+        )
+        .unwrap_err();
+        assert!(matches!(e, CalibrationError::NotIdentifiable(_)), "{e}");
+        assert!(
+            e.to_string().contains("no response to the accelerator"),
+            "{e}"
+        );
+        assert_eq!(e.exit_code(), 3);
+    }
+
+    #[test]
+    fn a_gear_that_never_changes_is_refused_naming_the_variable() {
+        let e = probe_findings(
+            &interface(),
+            &probe_record(|k| (k as f64 * 0.1).min(25.0), |_| 3),
+        )
+        .unwrap_err();
+        assert!(
+            matches!(&e, CalibrationError::NeverMoves { variable, .. } if variable == "gear"),
+            "{e}"
+        );
+        let f = probe_findings(
+            &interface(),
+            &probe_record(|k| (k as f64 * 0.1).min(25.0), |k| 1 + (k / 100) as i32),
+        )
+        .unwrap();
+        assert!((f.top_speed_mps - 25.0).abs() < 1e-9);
+        assert_eq!(f.gear_bands.len(), 3);
     }
 
     #[test]

@@ -180,7 +180,7 @@ pub fn calibrate(
         steps: 1,
     });
     let probe = experiments::run(&rig, &experiments::probe())?;
-    let findings = experiments::probe_findings(&rig, &probe.record)?;
+    let findings = experiments::probe_findings(&rig.interface, &probe.record)?;
     progress(Progress::Step(&probe.record.name));
     lap("probe (full accelerator, coast-down)", &mut timings);
 
@@ -208,8 +208,11 @@ pub fn calibrate(
     // written.
     let arx = model::identify(&estimation, &driveline, ts)?;
     let (start, parameters) = structured::fit(&estimation, &driveline, &figures, ts)?;
-    let (mut model, shift_note) =
-        model::choose_shift_speeds(structured::model_file(&parameters, &driveline, ts), &estimation, &driveline)?;
+    let (mut model, shift_note) = model::choose_shift_speeds(
+        structured::model_file(&parameters, &driveline, ts),
+        &estimation,
+        &driveline,
+    )?;
     let mut driveline = driveline;
     if let Some(note) = shift_note {
         driveline.driveline = model.driveline.clone();
@@ -218,7 +221,11 @@ pub fn calibrate(
     let simulated = model::simulate_all(&model, &all)?;
     let fits = model::fit_table(&all, &simulated);
     let summary = |rows: &[FitRow]| {
-        let pick = |name: &str| rows.iter().find(|r| r.data_set == name).and_then(|r| r.fit_percent);
+        let pick = |name: &str| {
+            rows.iter()
+                .find(|r| r.data_set == name)
+                .and_then(|r| r.fit_percent)
+        };
         (pick(model::ALL_VALIDATION), pick(model::ALL_ESTIMATION))
     };
     let mut comparison = Vec::new();

@@ -513,7 +513,12 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
          | estimation fit % |\n|---|---:|---:|"
     );
     for (name, validation, estimation) in &c.comparison {
-        let _ = writeln!(md, "| {name} | {} | {} |", percent(*validation), percent(*estimation));
+        let _ = writeln!(
+            md,
+            "| {name} | {} | {} |",
+            percent(*validation),
+            percent(*estimation)
+        );
     }
     let _ = writeln!(md);
     for (i, e) in c.experiments.iter().enumerate() {

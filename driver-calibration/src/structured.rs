@@ -207,11 +207,7 @@ fn minimise(problem: Problem<'_>, from: Vec<f64>) -> Result<Vec<f64>, Calibratio
         .configure(|state| state.max_iters(ITERATIONS))
         .run()
         .map_err(failed)?;
-    Ok(result
-        .state()
-        .get_best_param()
-        .cloned()
-        .unwrap_or(from))
+    Ok(result.state().get_best_param().cloned().unwrap_or(from))
 }
 
 /// The start of the search, from the vehicle figures: the road load of the coast-downs, the brake's gain, the
@@ -295,7 +291,11 @@ pub fn model_file(
         grade_as_brake_pct: round(crate::GRAVITY_MPS2 / p.brake_gain),
         linear: LinearModel {
             a: rows(vec![
-                vec![1.0, tg * (1.0 - p.traction_direct), -tb * (1.0 - p.brake_direct)],
+                vec![
+                    1.0,
+                    tg * (1.0 - p.traction_direct),
+                    -tb * (1.0 - p.brake_direct),
+                ],
                 vec![0.0, p.traction_pole, 0.0],
                 vec![0.0, 0.0, p.brake_pole],
             ]),
@@ -352,7 +352,15 @@ mod tests {
                 _ => 0.0,
             })
             .collect();
-        let brake: Vec<f64> = (0..n).map(|k| if k / 300 >= 5 { (k / 300) as f64 * 4.0 } else { 0.0 }).collect();
+        let brake: Vec<f64> = (0..n)
+            .map(|k| {
+                if k / 300 >= 5 {
+                    (k / 300) as f64 * 4.0
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let mut d = Data {
             gas,
             brake,
@@ -421,7 +429,11 @@ mod tests {
         let d = measured(&p);
         for k in 0..d.speed.len() {
             let v = vehicle.outputs().speed_mps;
-            assert!((v - d.speed[k]).abs() < 1e-6 * (1.0 + d.speed[k]), "sample {k}: {v} vs {}", d.speed[k]);
+            assert!(
+                (v - d.speed[k]).abs() < 1e-6 * (1.0 + d.speed[k]),
+                "sample {k}: {v} vs {}",
+                d.speed[k]
+            );
             vehicle.step(&vehicle_model::TruckInputs {
                 accelerator_pedal_pct: d.gas[k],
                 brake_pedal_pct: d.brake[k],

@@ -71,7 +71,9 @@ pub fn resampled(model: &IdentifiedModel, parts: usize) -> Option<IdentifiedMode
     };
     let mut fine = model.clone();
     fine.sample_time_s = model.sample_time_s / parts as f64;
-    fine.linear.a = (0..n).map(|i| root.row(i).iter().copied().collect()).collect();
+    fine.linear.a = (0..n)
+        .map(|i| root.row(i).iter().copied().collect())
+        .collect();
     let b_columns: Vec<Vec<f64>> = (0..crate::identified::INPUT_COUNT)
         .map(|m| apply(&linear.b.iter().map(|row| row[m]).collect::<Vec<_>>()))
         .collect();
@@ -134,7 +136,10 @@ mod tests {
         let coarse = run(&model, [40.0, 0.0], 7);
         let fine_run = run(&fine, [40.0, 0.0], 70);
         for (c, f) in coarse.iter().zip(&fine_run) {
-            assert!((c - f).abs() < 1e-9 * c.abs().max(1.0), "{coarse:?} vs {fine_run:?}");
+            assert!(
+                (c - f).abs() < 1e-9 * c.abs().max(1.0),
+                "{coarse:?} vs {fine_run:?}"
+            );
         }
     }
 

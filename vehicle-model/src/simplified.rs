@@ -121,7 +121,10 @@ impl SimplifiedVehicle {
     /// The vehicle of `model` run at steps of at most `max_step_s`: the model resampled (see
     /// [`vehicle_ident::resample`]) when its sample time is longer and its `A` has a principal root, else the
     /// model as it is.
-    pub fn with_step_at_most(model: IdentifiedModel, max_step_s: f64) -> Result<Self, ModelFileError> {
+    pub fn with_step_at_most(
+        model: IdentifiedModel,
+        max_step_s: f64,
+    ) -> Result<Self, ModelFileError> {
         model.validate()?;
         let parts = vehicle_ident::resample::parts_for(&model, max_step_s);
         match vehicle_ident::resample::resampled(&model, parts) {
@@ -556,7 +559,10 @@ mod tests {
             coarse.step(&gas(30.0));
             let before = fine.outputs().speed_mps;
             fine.step(&gas(30.0));
-            assert!(fine.outputs().speed_mps > before, "moves within the model's sample");
+            assert!(
+                fine.outputs().speed_mps > before,
+                "moves within the model's sample"
+            );
             for _ in 0..9 {
                 fine.step(&gas(30.0));
             }

@@ -1,4 +1,5 @@
-//! The one FMI 2.0 co-simulation layer under every FMU of this project (STYLE.md 1-4).
+//! The one FMI 2.0 co-simulation layer under every FMU of this project, in the shape of the Modelica Reference
+//! FMUs: every FMI entry point once, here; each model only a variable table and its equations.
 //!
 //! An FMU crate implements [`SlaveModel`] (static info, one variable table, a few lifecycle hooks) in plain
 //! Rust and calls [`export_fmi2_cosimulation!`] once. This crate holds everything FMI: the 34 exported
@@ -17,18 +18,20 @@ pub mod instance;
 pub mod logger;
 pub mod model;
 pub mod state;
+#[cfg(feature = "testing")]
+pub mod testing;
 pub mod units;
 pub mod variables;
 
-/// The raw FMI 2.0 types and constants (bindgen output of `fmi-sys`).
-pub use fmi_sys::fmi2 as sys;
+pub mod sys;
 
 pub use description::{guid, model_description};
 pub use model::{
     DefaultExperiment, InstanceContext, Log, ModelInfo, SlaveModel, StepError, StepTiming,
 };
 pub use variables::{
-    check_table, Accessor, Causality, EnumItem, EnumType, RangePolicy, Variability, Variable,
+    check_real_parameters, check_table, Accessor, Causality, EnumItem, EnumType, RangePolicy,
+    RealParameter, Variability, Variable,
 };
 
 /// Exports all 34 FMI 2.0 common and co-simulation functions for `$model`, forwarding each to the generic

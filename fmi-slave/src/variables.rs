@@ -17,14 +17,21 @@ pub enum Causality {
 }
 
 impl Causality {
-    /// The spelling in `modelDescription.xml`.
+    /// The spelling in `modelDescription.xml` (the schema's).
     pub fn as_xml(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::CalculatedParameter => "calculatedParameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-            Causality::Local => "local",
+        fmi_schema::Causality::from(self).as_str()
+    }
+}
+
+/// A table's causalities are the schema's less `independent` (the layer has no independent variable).
+impl From<Causality> for fmi_schema::Causality {
+    fn from(causality: Causality) -> Self {
+        match causality {
+            Causality::Parameter => Self::Parameter,
+            Causality::CalculatedParameter => Self::CalculatedParameter,
+            Causality::Input => Self::Input,
+            Causality::Output => Self::Output,
+            Causality::Local => Self::Local,
         }
     }
 }
@@ -43,13 +50,20 @@ pub enum Variability {
 }
 
 impl Variability {
-    /// The spelling in `modelDescription.xml`.
+    /// The spelling in `modelDescription.xml` (the schema's).
     pub fn as_xml(self) -> &'static str {
-        match self {
-            Variability::Fixed => "fixed",
-            Variability::Tunable => "tunable",
-            Variability::Discrete => "discrete",
-            Variability::Continuous => "continuous",
+        fmi_schema::Variability::from(self).as_str()
+    }
+}
+
+/// A table's variabilities are the schema's less `constant` (a table has no constants).
+impl From<Variability> for fmi_schema::Variability {
+    fn from(variability: Variability) -> Self {
+        match variability {
+            Variability::Fixed => Self::Fixed,
+            Variability::Tunable => Self::Tunable,
+            Variability::Discrete => Self::Discrete,
+            Variability::Continuous => Self::Continuous,
         }
     }
 }
@@ -110,6 +124,8 @@ pub enum Accessor<M> {
         max: Option<f64>,
         /// Unit name, declared under `<UnitDefinitions>`.
         unit: Option<&'static str>,
+        /// The display unit tools show the value in (one of the unit's display units), if any.
+        display_unit: Option<&'static str>,
         /// What to do with values outside `[min, max]`.
         range: RangePolicy,
     },
@@ -178,7 +194,47 @@ impl<M> Accessor<M> {
             min,
             max,
             unit: Some(unit),
+            display_unit: None,
             range,
+        }
+    }
+
+    /// The Integer twin of a settable Enumeration: the same getter, setter and start, declared as an Integer
+    /// with `min`/`max` the smallest and largest item (values outside refused), for masters that skip
+    /// Enumeration variables (libcosim and Ecos read only Real, Integer, Boolean and String). The twin has a
+    /// value reference of its own, so no variable is an alias of another. The items must be consecutive
+    /// numbers, so that `[min, max]` holds exactly the items (checked when the table is built, at compile
+    /// time for a `static` table).
+    pub const fn integer_twin(
+        get: fn(&M) -> i32,
+        set: fn(&mut M, i32),
+        start: i32,
+        declared_type: &'static EnumType,
+    ) -> Self {
+        let items = declared_type.items;
+        assert!(!items.is_empty(), "an enumeration type needs items");
+        let (mut min, mut max, mut index) = (items[0].value, items[0].value, 1);
+        while index < items.len() {
+            let value = items[index].value;
+            if value < min {
+                min = value;
+            }
+            if value > max {
+                max = value;
+            }
+            index += 1;
+        }
+        assert!(
+            (max - min) as usize + 1 == items.len(),
+            "integer_twin: the enumeration's items must be consecutive numbers"
+        );
+        Accessor::Integer {
+            get,
+            set: Some(set),
+            start: Some(start),
+            min: Some(min),
+            max: Some(max),
+            range: RangePolicy::Refuse,
         }
     }
 
@@ -203,7 +259,36 @@ impl<M> Accessor<M> {
             min: None,
             max: None,
             unit: Some(unit),
+            display_unit: None,
             range: RangePolicy::Refuse,
+        }
+    }
+
+    /// This Real shown in `display_unit` by tools that honour display units (`km/h` for a speed in `m/s`);
+    /// `check_table` refuses a display unit its unit does not list. Only Reals have display units: on
+    /// another type it does not compile in a `static` table (the panic is evaluated at compile time).
+    pub const fn displayed_in(self, display_unit: &'static str) -> Self {
+        match self {
+            Accessor::Real {
+                get,
+                set,
+                start,
+                min,
+                max,
+                unit,
+                display_unit: _,
+                range,
+            } => Accessor::Real {
+                get,
+                set,
+                start,
+                min,
+                max,
+                unit,
+                display_unit: Some(display_unit),
+                range,
+            },
+            _ => panic!("only a Real variable has a display unit"),
         }
     }
 }
@@ -303,6 +388,102 @@ impl std::fmt::Display for TableError {
     }
 }
 
+/// A Real's unit must be a known one, and its display unit one of that unit's.
+fn check_units(
+    name: &str,
+    unit: Option<&str>,
+    display_unit: Option<&str>,
+) -> Result<(), TableError> {
+    let definition = match unit {
+        Some(unit) => Some(crate::units::find_unit(unit).ok_or_else(|| {
+            TableError(format!(
+                "`{name}`: unit `{unit}` is not in fmi_slave::units::KNOWN_UNITS"
+            ))
+        })?),
+        None => None,
+    };
+    match (display_unit, definition) {
+        (Some(display), Some(definition)) if !definition.has_display_unit(display) => {
+            Err(TableError(format!(
+                "`{name}`: display unit `{display}` is not a display unit of `{}` in \
+                 fmi_slave::units::KNOWN_UNITS",
+                definition.name
+            )))
+        }
+        (Some(display), None) => Err(TableError(format!(
+            "`{name}`: display unit `{display}` without a unit"
+        ))),
+        _ => Ok(()),
+    }
+}
+
+/// A Real parameter as a model core declares it: its FMU name, start value, range and unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RealParameter<'a> {
+    /// The FMU variable name.
+    pub name: &'a str,
+    /// The model's default, the variable's start value.
+    pub start: f64,
+    /// Smallest allowed value.
+    pub min: f64,
+    /// Largest allowed value.
+    pub max: f64,
+    /// The unit the FMU declares.
+    pub unit: &'a str,
+}
+
+/// Checks that the table's parameters are exactly `expected`, in order: Real variables with those start values,
+/// ranges and units. A shim runs it in a unit test, so that its table cannot drift from its model core's
+/// parameter table; the error names the first parameter that differs.
+pub fn check_real_parameters<M>(
+    variables: &[Variable<M>],
+    expected: &[RealParameter<'_>],
+) -> Result<(), TableError> {
+    let parameters: Vec<&Variable<M>> = variables
+        .iter()
+        .filter(|v| v.causality == Causality::Parameter)
+        .collect();
+    if parameters.len() != expected.len() {
+        return Err(TableError(format!(
+            "the table has {} parameters, the model {}",
+            parameters.len(),
+            expected.len()
+        )));
+    }
+    for (variable, want) in parameters.iter().zip(expected) {
+        let name = variable.name;
+        if name != want.name {
+            return Err(TableError(format!(
+                "parameter `{name}` stands where the model has `{}`",
+                want.name
+            )));
+        }
+        let Accessor::Real {
+            start,
+            min,
+            max,
+            unit,
+            ..
+        } = variable.access
+        else {
+            return Err(TableError(format!("parameter `{name}` is not a Real")));
+        };
+        let declared = (start, min, max, unit);
+        let model = (
+            Some(want.start),
+            Some(want.min),
+            Some(want.max),
+            Some(want.unit),
+        );
+        if declared != model {
+            return Err(TableError(format!(
+                "parameter `{name}`: the table declares (start, min, max, unit) {declared:?}, the model {model:?}"
+            )));
+        }
+    }
+    Ok(())
+}
+
 /// Checks the rules the FMI standard and this layer put on a table: unique names and value references,
 /// settable variables have setters and start values, read-only ones have neither, start values within range.
 /// The shims run it in a unit test; the layer runs it again at `fmi2Instantiate`.
@@ -366,14 +547,10 @@ pub fn check_table<M>(variables: &[Variable<M>]) -> Result<(), TableError> {
             )));
         }
         if let Accessor::Real {
-            unit: Some(unit), ..
+            unit, display_unit, ..
         } = &variable.access
         {
-            if crate::units::find_unit(unit).is_none() {
-                return Err(TableError(format!(
-                    "`{name}`: unit `{unit}` is not in fmi_slave::units::KNOWN_UNITS"
-                )));
-            }
+            check_units(name, *unit, *display_unit)?;
         }
         match &variable.access {
             Accessor::Real {
@@ -425,4 +602,155 @@ pub fn check_table<M>(variables: &[Variable<M>]) -> Result<(), TableError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Model;
+
+    fn speed(access: Accessor<Model>) -> [Variable<Model>; 1] {
+        [Variable {
+            name: "speed",
+            value_reference: 1,
+            description: "Speed",
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            access,
+        }]
+    }
+
+    fn mass_parameter(max_kg: f64) -> [Variable<Model>; 1] {
+        [Variable {
+            name: "mass",
+            value_reference: 2,
+            description: "Mass",
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            access: Accessor::settable_real(
+                |_| 0.0,
+                |_, _| {},
+                1000.0,
+                Some(1.0),
+                Some(max_kg),
+                "kg",
+                RangePolicy::Refuse,
+            ),
+        }]
+    }
+
+    #[test]
+    fn parameters_that_differ_from_the_model_are_named() {
+        let model = [RealParameter {
+            name: "mass",
+            start: 1000.0,
+            min: 1.0,
+            max: 5000.0,
+            unit: "kg",
+        }];
+        assert_eq!(
+            check_real_parameters(&mass_parameter(5000.0), &model),
+            Ok(())
+        );
+        let err = check_real_parameters(&mass_parameter(9000.0), &model).unwrap_err();
+        assert!(
+            err.0.starts_with("parameter `mass`: the table declares"),
+            "{}",
+            err.0
+        );
+        let err = check_real_parameters(&mass_parameter(5000.0), &[]).unwrap_err();
+        assert_eq!(err.0, "the table has 1 parameters, the model 0");
+    }
+
+    static LEVELS: EnumType = EnumType {
+        name: "Level",
+        description: "A level",
+        items: &[
+            EnumItem {
+                name: "low",
+                value: 2,
+                description: "Low",
+            },
+            EnumItem {
+                name: "mid",
+                value: 3,
+                description: "Mid",
+            },
+            EnumItem {
+                name: "high",
+                value: 4,
+                description: "High",
+            },
+        ],
+    };
+
+    #[test]
+    fn an_integer_twin_takes_the_items_range_and_refuses_outside() {
+        let twin: Accessor<Model> = Accessor::integer_twin(|_| 3, |_, _| {}, 3, &LEVELS);
+        match twin {
+            Accessor::Integer {
+                start,
+                min,
+                max,
+                range,
+                set,
+                ..
+            } => {
+                assert_eq!((start, min, max), (Some(3), Some(2), Some(4)));
+                assert_eq!(range, RangePolicy::Refuse);
+                assert!(set.is_some());
+            }
+            _ => panic!("an integer twin is an Integer"),
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "consecutive")]
+    fn an_integer_twin_of_items_with_a_gap_is_refused() {
+        static GAP: EnumType = EnumType {
+            name: "Gap",
+            description: "Items 1 and 3",
+            items: &[
+                EnumItem {
+                    name: "one",
+                    value: 1,
+                    description: "One",
+                },
+                EnumItem {
+                    name: "three",
+                    value: 3,
+                    description: "Three",
+                },
+            ],
+        };
+        let _twin: Accessor<Model> = Accessor::integer_twin(|_| 1, |_, _| {}, 1, &GAP);
+    }
+
+    #[test]
+    fn a_unit_that_is_not_known_is_refused() {
+        let table = speed(Accessor::real_output(|_| 0.0, "furlong/fortnight"));
+        let err = check_table(&table).unwrap_err();
+        assert_eq!(
+            err.0,
+            "`speed`: unit `furlong/fortnight` is not in fmi_slave::units::KNOWN_UNITS"
+        );
+    }
+
+    #[test]
+    fn a_display_unit_of_the_unit_is_accepted() {
+        let table = speed(Accessor::real_output(|_| 0.0, "m/s").displayed_in("km/h"));
+        assert_eq!(check_table(&table), Ok(()));
+    }
+
+    #[test]
+    fn a_display_unit_the_unit_does_not_list_is_refused() {
+        let table = speed(Accessor::real_output(|_| 0.0, "m").displayed_in("km/h"));
+        let err = check_table(&table).unwrap_err();
+        assert!(
+            err.0
+                .contains("display unit `km/h` is not a display unit of `m`"),
+            "{err}"
+        );
+    }
 }

@@ -33,6 +33,11 @@ enum Command {
         /// Do not open and load each written .fmu to check it.
         #[arg(long)]
         no_verify: bool,
+        /// Build for these platforms (comma-separated: linux64, win64, aarch64) in release with tools/cross.sh,
+        /// which installs what each needs, and put every one's library into each .fmu (docs/platforms.md).
+        /// Default: this machine's platform, built with plain cargo and --profile.
+        #[arg(long)]
+        platforms: Option<String>,
     },
     /// Benchmark: run Vehicle.fmu through its C API and print the real-time factor.
     Bench {
@@ -66,9 +71,21 @@ enum Command {
         /// FMUs (--repeat times, the best kept).
         #[arg(long)]
         mpc: bool,
+        /// With --mpc: a folder holding another commit's packaged Driver.fmu and Vehicle.fmu (`fmu-tools
+        /// package --out <folder>` run in that commit), benched beside --fmu-dir's in the same run, with the
+        /// ratios.
+        #[arg(long)]
+        baseline: Option<PathBuf>,
     },
-    /// Run one scenario (TOML) with each of its driver controllers; write trace, metrics and plot per run.
+    /// Run one scenario (TOML) with each of its driver controllers; write trace, metrics and plot per run. An SSP
+    /// package (X.ssp) runs its system instead: <out>/<X>/trace.csv.
     Run(fmu_tools::suite::RunArgs),
+    /// SSP 1.0: `ssp export SCENARIO.toml OUT.ssp` writes a scenario run as a package libcosim runs.
+    Ssp {
+        /// What to do.
+        #[command(subcommand)]
+        command: fmu_tools::ssp::SspCommand,
+    },
     /// Run every scenario of tools/scenarios with each controller in parallel; write out/report.md.
     Suite(fmu_tools::suite::SuiteArgs),
     /// Run a scenario with several controllers and draw them over the same stretch into one PNG.
@@ -89,9 +106,10 @@ enum Command {
         /// Simulated hours.
         #[arg(long, default_value_t = 24.0)]
         hours: f64,
-        /// Controllers to soak (each in turn).
-        #[arg(long, default_value = "pid,pi_ff,pi_ff_human,mpc")]
-        controllers: String,
+        /// Controllers to soak (each in turn), comma-separated; default: the suite's default runs (every
+        /// controller that tracks the desired speed and its variants: pid, pi_ff, pi_ff_human, mpc).
+        #[arg(long)]
+        controllers: Option<String>,
         /// Time between recorded rows [s].
         #[arg(long, default_value_t = 1.0)]
         record_interval: f64,
@@ -99,6 +117,9 @@ enum Command {
         #[arg(long)]
         fmu_dir: Option<PathBuf>,
     },
+    /// Simulate one FMU (FMI 2.0 co-simulation) as `fmpy simulate` and fmusim do: the default experiment unless
+    /// told otherwise, start values, an input CSV, the result as CSV (fmpy's layout) and a plot.
+    Simulate(fmu_tools::simulate::SimulateArgs),
     /// Print an FMU's model info, co-simulation capabilities, default experiment and variables.
     Info {
         /// The .fmu file.
@@ -128,11 +149,17 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             out,
             profile,
             no_verify,
+            platforms,
         } => {
+            let platforms = match platforms {
+                Some(list) => fmu_tools::platforms::Platform::parse_list(&list)?,
+                None => Vec::new(),
+            };
             let report = package_workspace(&PackageOptions {
                 out_dir: out,
                 profile,
                 verify: !no_verify,
+                platforms,
                 ..PackageOptions::default()
             })?;
             for (name, xml) in &report.skipped {
@@ -155,14 +182,20 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             python,
             fmu_dir,
             mpc,
+            baseline,
         } => {
             // Figures of speed mean little without what they were measured on.
             println!("machine: {}", fmu_tools::machine::description());
             if mpc {
                 let scenario = scenario
                     .unwrap_or_else(|| PathBuf::from("tools/scenarios/arb_transient_dc16.toml"));
-                let report =
-                    fmu_tools::bench::mpc(&scenario, &std::path::absolute(&fmu_dir)?, repeat)?;
+                let baseline = baseline.map(std::path::absolute).transpose()?;
+                let report = fmu_tools::bench::mpc(
+                    &scenario,
+                    &std::path::absolute(&fmu_dir)?,
+                    baseline.as_deref(),
+                    repeat,
+                )?;
                 println!("{report}");
                 return Ok(());
             }
@@ -189,7 +222,24 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
                 println!("best: {best}");
             }
         }
+        Command::Run(args)
+            if args
+                .scenario
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("ssp")) =>
+        {
+            if args.cycle.is_some() || args.controller.is_some() {
+                return Err(
+                    "--cycle and --controller apply to scenarios: an SSP package runs its system \
+                            as it is (export another run with `fmu-tools ssp export --controller`)"
+                        .into(),
+                );
+            }
+            fmu_tools::ssp::run_command(&args.scenario, &args.out, args.log_calls.clone())?
+        }
         Command::Run(args) => fmu_tools::suite::run_command(&args)?,
+        Command::Ssp { command } => fmu_tools::ssp::ssp_command(&command)?,
+        Command::Simulate(args) => fmu_tools::simulate::simulate_command(&args)?,
         Command::Suite(args) => fmu_tools::suite::suite_command(&args)?,
         Command::Compare(args) => fmu_tools::suite::compare_command(&args)?,
         Command::Golden(args) => fmu_tools::golden::golden_command(&args)?,
@@ -210,6 +260,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             println!("machine: {}", fmu_tools::machine::description());
             let mut failed = false;
             let mut wall_times = Vec::new();
+            let controllers =
+                controllers.unwrap_or_else(|| fmu_tools::scenario::default_controllers().join(","));
             for controller in controllers
                 .split(',')
                 .map(str::trim)

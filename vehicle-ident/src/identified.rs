@@ -23,9 +23,12 @@
 
 use std::collections::BTreeMap;
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+
+mod json_location;
+use json_location::json_error;
 
 /// The format version this crate writes and reads.
 pub const FORMAT_VERSION: u32 = 1;
@@ -50,6 +53,35 @@ pub const MAX_SHIFT_LOCKOUT_S: f64 = 60.0;
 
 /// Largest model file read \[bytes\]: the shipped model has 3 kB, one of [`MAX_STATES`] states about 100 kB.
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// The model file an FMU ships in its `resources/` folder (the simplified vehicle's, which the MPC driver
+/// predicts with), read when its `model_file` parameter is empty.
+pub const SHIPPED_MODEL_FILE: &str = "simplified_model.json";
+
+/// Where an FMU reads its model file: `model_file` as set (a path relative to the working directory), else
+/// [`SHIPPED_MODEL_FILE`] in the FMU's resources folder; `None` when `model_file` is empty and the master gave
+/// no resources folder.
+pub fn model_file_path(model_file: &str, resource_dir: Option<&Path>) -> Option<PathBuf> {
+    model_file_path_or(model_file, resource_dir, SHIPPED_MODEL_FILE)
+}
+
+/// The model file `fmu-tools calibrate` identifies from the reference truck (9 L, 40 t) through the
+/// vehicle's public interface only (issue 13); Vehicle.fmu ships it beside [`SHIPPED_MODEL_FILE`].
+pub const CALIBRATED_MODEL_FILE: &str = "calibrated_model.json";
+
+/// [`model_file_path`] with `shipped` (a file name in the resources folder) as the file read when
+/// `model_file` is empty: Vehicle.fmu and Driver.fmu need not ship the same default.
+pub fn model_file_path_or(
+    model_file: &str,
+    resource_dir: Option<&Path>,
+    shipped: &str,
+) -> Option<PathBuf> {
+    if model_file.is_empty() {
+        resource_dir.map(|dir| dir.join(shipped))
+    } else {
+        Some(PathBuf::from(model_file))
+    }
+}
 
 /// How the gear enters the linear model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -92,6 +124,24 @@ pub struct LinearModel {
     /// `v`, n, with `C v = 1`: the state moves along it to hold the speed at 0 (empty: the output alone is
     /// clamped and the state left as it is).
     pub floor_direction: Vec<f64>,
+}
+
+impl LinearModel {
+    /// A direction `v` with `C v = 1`, n long: the state moves along it to set the speed (to hold it at the
+    /// floor, or to start at a given speed). `floor_direction` when the file has one, else `C / |C|²` (zeros
+    /// for a `C` of zeros).
+    pub fn unit_output(&self) -> Vec<f64> {
+        if !self.floor_direction.is_empty() {
+            return self.floor_direction.clone();
+        }
+        let c = &self.c[0];
+        let c_norm2: f64 = c.iter().map(|v| v * v).sum();
+        if c_norm2 > 0.0 {
+            c.iter().map(|v| v / c_norm2).collect()
+        } else {
+            vec![0.0; c.len()]
+        }
+    }
 }
 
 /// The driveline the model's gear logic uses (thesis eq. 3.4 and Algorithms 1 and 2).
@@ -465,113 +515,6 @@ impl IdentifiedModel {
     }
 }
 
-/// A serde error as a [`ModelFileError`] naming the field: serde gives the position of the error (and names a
-/// missing or unknown field in its message), the path of keys to that position is read off the text.
-fn json_error(text: &str, e: &serde_json::Error) -> ModelFileError {
-    let message = e.to_string();
-    if e.line() == 0 || e.is_syntax() || e.is_eof() {
-        return error("file", message);
-    }
-    let offset: usize = text
-        .split_inclusive('\n')
-        .take(e.line() - 1)
-        .map(str::len)
-        .sum::<usize>()
-        + e.column();
-    let missing = message
-        .strip_prefix("missing field `")
-        .and_then(|rest| rest.split_once('`'))
-        .map(|(name, _)| name.to_string());
-    // serde reports a missing field just past the object's closing brace: look from inside the object.
-    let offset = if missing.is_some() {
-        offset.saturating_sub(1)
-    } else {
-        offset
-    };
-    let mut path = json_path_at(&text[..offset.min(text.len())], missing.is_none());
-    if let Some(name) = missing {
-        if !path.is_empty() {
-            path.push('.');
-        }
-        path.push_str(&name);
-    }
-    if path.is_empty() {
-        path.push_str("file");
-    }
-    error(path, message)
-}
-
-/// The path of keys and indices (`linear.a[0][1]`) of the value being read at the end of `text`, a prefix of
-/// a JSON document; without the innermost object's last key when `innermost_key` is false (the path of the
-/// object itself).
-fn json_path_at(text: &str, innermost_key: bool) -> String {
-    enum Frame {
-        Object(Option<String>),
-        Array(usize),
-    }
-    let mut frames: Vec<Frame> = Vec::new();
-    let mut expect_key = false;
-    let mut string: Option<(String, bool)> = None;
-    let mut escaped = false;
-    for ch in text.chars() {
-        if let Some((content, is_key)) = string.as_mut() {
-            if escaped {
-                escaped = false;
-                content.push(ch);
-            } else if ch == '\\' {
-                escaped = true;
-            } else if ch == '"' {
-                if *is_key {
-                    if let Some(Frame::Object(key)) = frames.last_mut() {
-                        *key = Some(std::mem::take(content));
-                    }
-                }
-                string = None;
-            } else {
-                content.push(ch);
-            }
-            continue;
-        }
-        match ch {
-            '"' => string = Some((String::new(), expect_key)),
-            '{' => {
-                frames.push(Frame::Object(None));
-                expect_key = true;
-            }
-            '[' => frames.push(Frame::Array(0)),
-            '}' | ']' => {
-                frames.pop();
-            }
-            ',' => match frames.last_mut() {
-                Some(Frame::Array(index)) => *index += 1,
-                Some(Frame::Object(_)) => expect_key = true,
-                None => {}
-            },
-            ':' => expect_key = false,
-            _ => {}
-        }
-    }
-    if !innermost_key {
-        if let Some(Frame::Object(key)) = frames.last_mut() {
-            *key = None;
-        }
-    }
-    let mut path = String::new();
-    for frame in &frames {
-        match frame {
-            Frame::Object(Some(key)) => {
-                if !path.is_empty() {
-                    path.push('.');
-                }
-                path.push_str(key);
-            }
-            Frame::Object(None) => {}
-            Frame::Array(index) => path.push_str(&format!("[{index}]")),
-        }
-    }
-    path
-}
-
 /// A small valid model (one state, speed = state, three gears) for tests and examples of the crates that read
 /// model files; identified from nothing.
 pub fn tiny_model() -> IdentifiedModel {
@@ -623,6 +566,41 @@ pub fn tiny_model() -> IdentifiedModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_unit_output_moves_the_speed_one_for_one() {
+        let mut linear = tiny_model().linear;
+        linear.c = vec![vec![0.5, 2.0]];
+        linear.floor_direction = Vec::new();
+        let v = linear.unit_output();
+        let c_v: f64 = linear.c[0].iter().zip(&v).map(|(c, v)| c * v).sum();
+        assert!((c_v - 1.0).abs() < 1e-12, "C v = {c_v}");
+        // A file's own direction is taken as it is.
+        linear.floor_direction = vec![2.0, 0.0];
+        assert_eq!(linear.unit_output(), [2.0, 0.0]);
+        // A C of zeros moves nothing.
+        linear.c = vec![vec![0.0, 0.0]];
+        linear.floor_direction = Vec::new();
+        assert_eq!(linear.unit_output(), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn model_file_path_takes_model_file_else_the_shipped_file_in_the_resources() {
+        let resources = Path::new("/fmu/resources");
+        assert_eq!(
+            model_file_path("", Some(resources)),
+            Some(resources.join(SHIPPED_MODEL_FILE))
+        );
+        assert_eq!(
+            model_file_path("my.json", Some(resources)),
+            Some(PathBuf::from("my.json"))
+        );
+        assert_eq!(
+            model_file_path("my.json", None),
+            Some(PathBuf::from("my.json"))
+        );
+        assert_eq!(model_file_path("", None), None);
+    }
 
     #[test]
     fn a_model_survives_the_json_round_trip_unchanged() {

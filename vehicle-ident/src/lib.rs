@@ -18,7 +18,10 @@ pub mod state_space;
 use std::fmt;
 
 pub use gear_selector::GearSelector;
-pub use identified::{GearScaling, IdentifiedModel, ModelFileError};
+pub use identified::{
+    model_file_path, model_file_path_or, GearScaling, IdentifiedModel, ModelFileError,
+    CALIBRATED_MODEL_FILE, SHIPPED_MODEL_FILE,
+};
 
 /// Why a model cannot be fitted.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -88,7 +88,8 @@ pub fn resampled(model: &IdentifiedModel, parts: usize) -> Option<IdentifiedMode
 
 /// The number of fine samples per model sample that makes them at most `max_step_s` long.
 pub fn parts_for(model: &IdentifiedModel, max_step_s: f64) -> usize {
-    if !(max_step_s > 0.0) || model.sample_time_s <= max_step_s {
+    // A NaN or non-positive step cannot split a sample: run the model as it is.
+    if max_step_s.is_nan() || max_step_s <= 0.0 || model.sample_time_s <= max_step_s {
         return 1;
     }
     (model.sample_time_s / max_step_s - 1e-9).ceil().max(1.0) as usize

@@ -4,7 +4,7 @@ use crate::cycle::DriveCycle;
 const DT_S: f64 = 0.01;
 
 /// A trace sampled every 10 ms over `duration_s`, each signal a function of time; gear 12 throughout.
-fn trace(
+pub(super) fn trace(
     duration_s: f64,
     desired_mps: impl Fn(f64) -> f64,
     driven_mps: impl Fn(f64) -> f64,
@@ -25,7 +25,7 @@ fn trace(
     trace
 }
 
-fn compute(trace: &Trace) -> Metrics {
+pub(super) fn compute(trace: &Trace) -> Metrics {
     Metrics::compute(trace, &MetricSettings::default()).unwrap()
 }
 
@@ -482,10 +482,13 @@ fn settings_refuse_a_negative_tolerance() {
         band_tolerance_kmh: -1.0,
         ..MetricSettings::default()
     };
-    assert_eq!(
-        settings.validate().unwrap_err().parameter,
-        "band_tolerance_kmh"
-    );
+    assert!(matches!(
+        settings.validate(),
+        Err(MetricsError::InvalidSetting {
+            parameter: "band_tolerance_kmh",
+            ..
+        })
+    ));
 }
 
 #[test]

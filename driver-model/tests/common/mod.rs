@@ -1,5 +1,5 @@
 //! Test plant and helpers: a 40 t truck with the 9 L engine and a 12-speed AMT (figures from
-//! `truck-parameters.md`), deliberately a little different from the feed-forward's model (rolling resistance,
+//! the truck table in `docs/references.md`), deliberately a little different from the feed-forward's model (rolling resistance,
 //! efficiency, rotating mass, torque lag, full-load curve) so that the feedback has something to correct.
 #![allow(dead_code)]
 
@@ -316,8 +316,8 @@ pub fn run_driver(
     desired: &dyn Fn(f64) -> f64,
     duration_s: f64,
 ) -> Vec<Record> {
-    let ts = driver.settings().sample_time_s;
-    let step_s = driver.settings().preview_step_s;
+    let ts = driver.settings().common.sample_time_s;
+    let step_s = driver.settings().common.preview_step_s;
     let samples = (duration_s / ts).round() as usize;
     let mut records = Vec::with_capacity(samples);
     for k in 0..samples {

@@ -89,7 +89,7 @@ static VARIABLES: &[Variable<CityBusFmu>] = &[
         "Brake pedal position [%]; 100 % asks for max_brake_deceleration of service braking, built up through the air brake's lag brake_time_constant; values outside 0-100 are clamped (warned once)"),
     variable!("road_grade", 3, Input, Continuous,
         Accessor::settable_real(|m| m.road_grade, |m, v| m.road_grade = v, 0.0, Some(-0.5), Some(0.5), "1", RangePolicy::Refuse),
-        "Road grade as a fraction, rise over run (0.05 = 5 % uphill); outside -0.5...0.5 is refused (a percent given as a fraction?)"),
+        "Road grade as a fraction, rise over run (0.05 = 5 % uphill), -0.5 to 0.5"),
     // Outputs.
     variable!("speed", 10, Output, Continuous, output(|m| m.outputs.speed_mps, "m/s"),
         "Vehicle speed [m/s], never negative"),
@@ -150,7 +150,7 @@ impl SlaveModel for CityBusFmu {
     const INFO: ModelInfo = ModelInfo {
         model_name: "CityBus",
         model_identifier: "CityBus",
-        description: "Test vehicle for calibrating a driver (issue 13): longitudinal model of an 18 t solo city \
+        description: "Test vehicle for calibrating a driver: longitudinal model of an 18 t solo city \
             bus like the Mercedes-Benz Citaro with a 7.7 L, 220 kW, 1200 Nm diesel (turbo lag, idle governor), \
             a six-speed automatic with a hydrodynamic torque converter (torque multiplication up to 1.8, creep, \
             lock-up from 2nd gear), load-dependent powershifts without traction interruption, air brakes with a \
@@ -202,9 +202,8 @@ impl SlaveModel for CityBusFmu {
         self.bus.step(&inputs);
         self.outputs = self.bus.outputs();
         if self.outputs.gear != gear_before {
-            let time_s = self.bus.time_s();
             let gear_after = self.outputs.gear;
-            log.event(|| format!("t = {time_s:.3} s: gear {gear_before} -> {gear_after}"));
+            log.event(|| format!("gear {gear_before} -> {gear_after}"));
         }
         if !self.outputs.speed_mps.is_finite() || !self.outputs.engine_speed_rpm.is_finite() {
             return Err(StepError::Error(format!(
@@ -221,7 +220,6 @@ fmi_slave::export_fmi2_cosimulation!(CityBusFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi_slave::Causality;
 
     #[test]
     fn the_variable_table_follows_the_fmi_rules() {
@@ -230,32 +228,19 @@ mod tests {
 
     #[test]
     fn every_parameter_has_the_range_and_start_of_the_model() {
-        let parameters: Vec<_> = VARIABLES
+        let expected: Vec<_> = ranges::ALL
             .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-            .collect();
-        assert_eq!(parameters.len(), ranges::ALL.len());
-        for ((variable, range), default) in parameters
-            .iter()
-            .zip(ranges::ALL)
             .zip(CityBusParams::DEFAULT.values())
-        {
-            assert_eq!(variable.name, range.parameter);
-            match variable.access {
-                Accessor::Real {
-                    start,
-                    min,
-                    max,
-                    unit,
-                    ..
-                } => {
-                    assert_eq!(start, Some(default), "{}", variable.name);
-                    assert_eq!((min, max), (Some(range.min), Some(range.max)));
-                    assert_eq!(unit, Some(range.unit));
-                }
-                _ => panic!("{} is not Real", variable.name),
-            }
-        }
+            .map(|(range, start)| fmi_slave::RealParameter {
+                name: range.parameter,
+                start,
+                min: range.min,
+                max: range.max,
+                unit: range.unit,
+            })
+            .collect();
+        fmi_slave::check_real_parameters(VARIABLES, &expected)
+            .expect("parameters as the model has them");
     }
 
     #[test]

@@ -154,7 +154,7 @@ impl SlaveModel for DeliveryVanFmu {
     const INFO: ModelInfo = ModelInfo {
         model_name: "DeliveryVan",
         model_identifier: "DeliveryVan",
-        description: "Test vehicle for calibrating a driver (issue 13), with an interface of its own names and \
+        description: "Test vehicle for calibrating a driver, with an interface of its own names and \
             units: longitudinal model of a 3.5 t front-wheel-drive panel van like the Fiat Ducato 35 160 \
             Multijet: 3.0 L, 115.5 kW, 400 Nm diesel (turbo lag, idle governor), six-speed automated manual \
             gearbox with a traction interruption per shift and an automated launch clutch (no creep), traction \
@@ -206,9 +206,8 @@ impl SlaveModel for DeliveryVanFmu {
         self.van.step(&inputs);
         self.outputs = self.van.outputs();
         if self.outputs.gear != gear_before {
-            let time_s = self.van.time_s();
             let gear_after = self.outputs.gear;
-            log.event(|| format!("t = {time_s:.3} s: current_gear {gear_before} -> {gear_after}"));
+            log.event(|| format!("current_gear {gear_before} -> {gear_after}"));
         }
         if !self.outputs.speed_mps.is_finite() || !self.outputs.engine_speed_rpm.is_finite() {
             return Err(StepError::Error(format!(
@@ -226,7 +225,6 @@ fmi_slave::export_fmi2_cosimulation!(DeliveryVanFmu);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi_slave::Causality;
 
     #[test]
     fn the_variable_table_follows_the_fmi_rules() {
@@ -235,32 +233,19 @@ mod tests {
 
     #[test]
     fn every_parameter_has_the_range_and_start_of_the_model() {
-        let parameters: Vec<_> = VARIABLES
+        let expected: Vec<_> = ranges::ALL
             .iter()
-            .filter(|v| v.causality == Causality::Parameter)
-            .collect();
-        assert_eq!(parameters.len(), ranges::ALL.len());
-        for ((variable, range), default) in parameters
-            .iter()
-            .zip(ranges::ALL)
             .zip(DeliveryVanParams::DEFAULT.values())
-        {
-            assert_eq!(variable.name, range.parameter);
-            match variable.access {
-                Accessor::Real {
-                    start,
-                    min,
-                    max,
-                    unit,
-                    ..
-                } => {
-                    assert_eq!(start, Some(default), "{}", variable.name);
-                    assert_eq!((min, max), (Some(range.min), Some(range.max)));
-                    assert_eq!(unit, Some(range.unit));
-                }
-                _ => panic!("{} is not Real", variable.name),
-            }
-        }
+            .map(|(range, start)| fmi_slave::RealParameter {
+                name: range.parameter,
+                start,
+                min: range.min,
+                max: range.max,
+                unit: range.unit,
+            })
+            .collect();
+        fmi_slave::check_real_parameters(VARIABLES, &expected)
+            .expect("parameters as the model has them");
     }
 
     #[test]

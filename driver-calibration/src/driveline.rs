@@ -215,28 +215,7 @@ pub fn estimate(
     let mut per_gear: Vec<Option<f64>> = vec![None; gears];
     let ratio_source;
     if let Some(engine) = &interface.engine_speed {
-        let mut samples: Vec<Vec<f64>> = vec![Vec::new(); gears];
-        for e in experiments {
-            let (Some(gear), Some(rpm)) = (&e.record.gear, &e.record.engine_speed_rpm) else {
-                continue;
-            };
-            let v = &e.record.speed_mps;
-            for k in stable..gear.len().saturating_sub(stable) {
-                let g = gear[k];
-                if g < 1
-                    || v[k] < min_speed
-                    || gear[k - stable..=k + stable].iter().any(|&x| x != g)
-                {
-                    continue;
-                }
-                samples[(g - 1) as usize].push(rpm[k] / v[k]);
-            }
-        }
-        for (g, values) in samples.iter().enumerate() {
-            if values.len() >= 5 {
-                per_gear[g] = shorth(values);
-            }
-        }
+        per_gear = ratios_from_engine_speed(experiments, gears, stable, min_speed);
         ratio_source = RatioSource::EngineSpeed;
         notes.push(format!(
             "gears from `{}`, each gear's ratio from `{}` over the speed (the shortest half of the samples in that \
@@ -281,108 +260,26 @@ pub fn estimate(
             min_speed * 3.6
         )));
     };
-    for g in 1..gears {
-        if rpm_per_mps[g] >= rpm_per_mps[g - 1] {
-            return Err(CalibrationError::NotIdentifiable(format!(
-                "gear {} turns the engine at {:.1} rpm per m/s, gear {} at {:.1}: the ratios must fall gear by gear \
-                 (is `{}` the gear and the gearbox's 1st gear its lowest number?)",
-                g + 1,
-                rpm_per_mps[g],
-                g,
-                rpm_per_mps[g - 1],
-                gear_output.variable
-            )));
-        }
-    }
-    let missing: Vec<String> = observed
-        .iter()
-        .enumerate()
-        .filter(|(_, seen)| !**seen)
-        .map(|(g, _)| (g + 1).to_string())
-        .collect();
-    if !missing.is_empty() {
-        notes.push(format!(
-            "gear{} {} never engaged long enough in the experiments: ratio{} interpolated geometrically from the \
-             neighbouring gears",
-            if missing.len() > 1 { "s" } else { "" },
-            missing.join(", "),
-            if missing.len() > 1 { "s" } else { "" }
-        ));
+    check_ratios(&rpm_per_mps, &gear_output.variable)?;
+    if let Some(note) = missing_gears_note(&observed) {
+        notes.push(note);
     }
 
-    // The gear the vehicle pulls away in: the lowest engaged while moving.
-    let lowest = experiments
-        .iter()
-        .filter_map(|e| e.record.gear.as_ref().map(|g| (g, &e.record.speed_mps)))
-        .flat_map(|(g, v)| g.iter().zip(v.iter()).filter(|(g, v)| **g > 0 && **v > 0.1))
-        .map(|(g, _)| *g)
-        .min()
-        .unwrap_or(1)
-        .clamp(1, top_gear);
-    let engine_rpm = |gear: i32, speed_mps: f64| speed_mps * rpm_per_mps[(gear - 1) as usize];
-    let ups: Vec<f64> = shifts
-        .iter()
-        .filter(|s| s.to > s.from && s.from >= 1)
-        .map(|s| engine_rpm(s.from, s.speed_mps))
-        .collect();
-    let downs: Vec<f64> = shifts
-        .iter()
-        .filter(|s| s.to < s.from && s.to >= 1 && s.speed_mps > 0.1)
-        .map(|s| engine_rpm(s.from, s.speed_mps))
-        .collect();
-    let scale = match ratio_source {
-        // The ratios from shift speeds are relative: scaled so that the median upshift is at the virtual speed.
-        RatioSource::ShiftSpeeds => median(&ups).map_or(1.0, |m| VIRTUAL_UPSHIFT_RPM / m),
-        _ => 1.0,
-    };
-    let rpm_per_mps: Vec<f64> = rpm_per_mps.iter().map(|k| k * scale).collect();
-    let ups: Vec<f64> = ups.iter().map(|r| r * scale).collect();
-    let downs: Vec<f64> = downs.iter().map(|r| r * scale).collect();
-    // The largest ratio step: an upshift there lands lowest.
-    let smallest_step = rpm_per_mps
-        .windows(2)
-        .map(|w| w[1] / w[0])
-        .fold(1.0, f64::min);
-    let upshift_rpm = median(&ups).unwrap_or(VIRTUAL_UPSHIFT_RPM);
-    // An upshift must land above the downshift speed, or the selector of Algorithm 1 could not shift up.
-    let landing = upshift_rpm * smallest_step;
-    let downshift_rpm = median(&downs)
-        .unwrap_or(0.6 * landing)
-        .min(0.97 * landing)
-        .max(1.0);
+    let lowest = pull_away_gear(experiments, top_gear);
+    let ShiftSpeeds {
+        rpm_per_mps,
+        ups,
+        downs,
+        upshift_rpm,
+        downshift_rpm,
+    } = shift_speeds(&shifts, &rpm_per_mps, ratio_source);
     let idle_rpm = match &interface.engine_speed {
         Some(_) => idle_speed(experiments).unwrap_or(0.5 * downshift_rpm),
         None => 0.5 * downshift_rpm,
     }
     .clamp(1.0, 0.99 * downshift_rpm);
-    let interruptions: Vec<f64> = shifts
-        .iter()
-        .filter(|s| s.interruption_samples > 0)
-        .map(|s| s.interruption_samples as f64 * sample_time_s)
-        .collect();
-    let clutch_time_s = match median(&interruptions) {
-        Some(t) => t,
-        None => {
-            notes.push(format!(
-                "`{}` never shows a shift without traction (0 or less): shifts are taken to interrupt the \
-                 traction for one model sample",
-                gear_output.variable
-            ));
-            sample_time_s
-        }
-    };
-    // The shortest time between the end of one shift and the start of the next in one experiment.
-    let mut lockout_s = f64::INFINITY;
-    for pair in shifts.windows(2) {
-        if pair[0].experiment == pair[1].experiment {
-            lockout_s = lockout_s.min((pair[1].start - pair[0].end) as f64 * sample_time_s);
-        }
-    }
-    let shift_lockout_s = if lockout_s.is_finite() {
-        lockout_s.clamp(0.0, vehicle_ident::identified::MAX_SHIFT_LOCKOUT_S)
-    } else {
-        0.0
-    };
+    let (clutch_time_s, shift_lockout_s) =
+        shift_times(&shifts, sample_time_s, &gear_output.variable, &mut notes);
     let ratios: Vec<f64> = rpm_per_mps
         .iter()
         .map(|k| k * NOMINAL_TYRE_RADIUS_M / RPM_PER_RAD_PER_S)
@@ -420,6 +317,183 @@ pub fn estimate(
         downshift_rpm: downs,
         notes,
     })
+}
+
+/// The gear the vehicle pulls away in: the lowest engaged while moving (1 to `top_gear`).
+fn pull_away_gear(experiments: &[&Experiment], top_gear: i32) -> i32 {
+    experiments
+        .iter()
+        .filter_map(|e| e.record.gear.as_ref().map(|g| (g, &e.record.speed_mps)))
+        .flat_map(|(g, v)| g.iter().zip(v.iter()).filter(|(g, v)| **g > 0 && **v > 0.1))
+        .map(|(g, _)| *g)
+        .min()
+        .unwrap_or(1)
+        .clamp(1, top_gear)
+}
+
+/// The ratios scaled to the engine speed, and the shift speeds seen and chosen.
+struct ShiftSpeeds {
+    /// Per gear, the (possibly virtual) engine speed per vehicle speed \[rpm per m/s\].
+    rpm_per_mps: Vec<f64>,
+    /// The engine speeds of the upshifts seen \[rpm\].
+    ups: Vec<f64>,
+    /// The engine speeds of the downshifts seen \[rpm\].
+    downs: Vec<f64>,
+    /// The upshift speed of Algorithm 1 \[rpm\].
+    upshift_rpm: f64,
+    /// The downshift speed of Algorithm 1 \[rpm\].
+    downshift_rpm: f64,
+}
+
+/// The shift speeds from the `shifts` seen at the ratios `rpm_per_mps` (relative ones, from shift speeds,
+/// scaled first so that the median upshift is at [`VIRTUAL_UPSHIFT_RPM`]).
+fn shift_speeds(shifts: &[Shift], rpm_per_mps: &[f64], ratio_source: RatioSource) -> ShiftSpeeds {
+    let engine_rpm = |gear: i32, speed_mps: f64| speed_mps * rpm_per_mps[(gear - 1) as usize];
+    let ups: Vec<f64> = shifts
+        .iter()
+        .filter(|s| s.to > s.from && s.from >= 1)
+        .map(|s| engine_rpm(s.from, s.speed_mps))
+        .collect();
+    let downs: Vec<f64> = shifts
+        .iter()
+        .filter(|s| s.to < s.from && s.to >= 1 && s.speed_mps > 0.1)
+        .map(|s| engine_rpm(s.from, s.speed_mps))
+        .collect();
+    let scale = match ratio_source {
+        // The ratios from shift speeds are relative: scaled so that the median upshift is at the virtual speed.
+        RatioSource::ShiftSpeeds => median(&ups).map_or(1.0, |m| VIRTUAL_UPSHIFT_RPM / m),
+        _ => 1.0,
+    };
+    let rpm_per_mps: Vec<f64> = rpm_per_mps.iter().map(|k| k * scale).collect();
+    let ups: Vec<f64> = ups.iter().map(|r| r * scale).collect();
+    let downs: Vec<f64> = downs.iter().map(|r| r * scale).collect();
+    // The largest ratio step: an upshift there lands lowest.
+    let smallest_step = rpm_per_mps
+        .windows(2)
+        .map(|w| w[1] / w[0])
+        .fold(1.0, f64::min);
+    let upshift_rpm = median(&ups).unwrap_or(VIRTUAL_UPSHIFT_RPM);
+    // An upshift must land above the downshift speed, or the selector of Algorithm 1 could not shift up.
+    let landing = upshift_rpm * smallest_step;
+    let downshift_rpm = median(&downs)
+        .unwrap_or(0.6 * landing)
+        .min(0.97 * landing)
+        .max(1.0);
+    ShiftSpeeds {
+        rpm_per_mps,
+        ups,
+        downs,
+        upshift_rpm,
+        downshift_rpm,
+    }
+}
+
+/// Per gear, the engine speed per vehicle speed \[rpm per m/s\] (the shorth of the samples held `stable`
+/// samples either side in that gear above `min_speed`), where at least 5 samples read it.
+fn ratios_from_engine_speed(
+    experiments: &[&Experiment],
+    gears: usize,
+    stable: usize,
+    min_speed: f64,
+) -> Vec<Option<f64>> {
+    let mut per_gear: Vec<Option<f64>> = vec![None; gears];
+    let mut samples: Vec<Vec<f64>> = vec![Vec::new(); gears];
+    for e in experiments {
+        let (Some(gear), Some(rpm)) = (&e.record.gear, &e.record.engine_speed_rpm) else {
+            continue;
+        };
+        let v = &e.record.speed_mps;
+        for k in stable..gear.len().saturating_sub(stable) {
+            let g = gear[k];
+            if g < 1 || v[k] < min_speed || gear[k - stable..=k + stable].iter().any(|&x| x != g) {
+                continue;
+            }
+            samples[(g - 1) as usize].push(rpm[k] / v[k]);
+        }
+    }
+    for (g, values) in samples.iter().enumerate() {
+        if values.len() >= 5 {
+            per_gear[g] = shorth(values);
+        }
+    }
+    per_gear
+}
+
+/// Refuses ratios that do not fall gear by gear (`gear_variable` is named in the error).
+fn check_ratios(rpm_per_mps: &[f64], gear_variable: &str) -> Result<(), CalibrationError> {
+    for g in 1..rpm_per_mps.len() {
+        if rpm_per_mps[g] >= rpm_per_mps[g - 1] {
+            return Err(CalibrationError::NotIdentifiable(format!(
+                "gear {} turns the engine at {:.1} rpm per m/s, gear {} at {:.1}: the ratios must fall gear by gear \
+                 (is `{}` the gear and the gearbox's 1st gear its lowest number?)",
+                g + 1,
+                rpm_per_mps[g],
+                g,
+                rpm_per_mps[g - 1],
+                gear_variable
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The note on the gears never engaged long enough to read their ratio, if any.
+fn missing_gears_note(observed: &[bool]) -> Option<String> {
+    let missing: Vec<String> = observed
+        .iter()
+        .enumerate()
+        .filter(|(_, seen)| !**seen)
+        .map(|(g, _)| (g + 1).to_string())
+        .collect();
+    if missing.is_empty() {
+        return None;
+    }
+    Some(format!(
+            "gear{} {} never engaged long enough in the experiments: ratio{} interpolated geometrically from the \
+             neighbouring gears",
+            if missing.len() > 1 { "s" } else { "" },
+            missing.join(", "),
+        if missing.len() > 1 { "s" } else { "" }
+    ))
+}
+
+/// The traction interruption per shift and the shortest time between shifts \[s\], from the shifts seen (a
+/// note in `notes` when no shift shows its interruption on `gear_variable`).
+fn shift_times(
+    shifts: &[Shift],
+    sample_time_s: f64,
+    gear_variable: &str,
+    notes: &mut Vec<String>,
+) -> (f64, f64) {
+    let interruptions: Vec<f64> = shifts
+        .iter()
+        .filter(|s| s.interruption_samples > 0)
+        .map(|s| s.interruption_samples as f64 * sample_time_s)
+        .collect();
+    let clutch_time_s = match median(&interruptions) {
+        Some(t) => t,
+        None => {
+            notes.push(format!(
+                "`{}` never shows a shift without traction (0 or less): shifts are taken to interrupt the \
+                 traction for one model sample",
+                gear_variable
+            ));
+            sample_time_s
+        }
+    };
+    // The shortest time between the end of one shift and the start of the next in one experiment.
+    let mut lockout_s = f64::INFINITY;
+    for pair in shifts.windows(2) {
+        if pair[0].experiment == pair[1].experiment {
+            lockout_s = lockout_s.min((pair[1].start - pair[0].end) as f64 * sample_time_s);
+        }
+    }
+    let shift_lockout_s = if lockout_s.is_finite() {
+        lockout_s.clamp(0.0, vehicle_ident::identified::MAX_SHIFT_LOCKOUT_S)
+    } else {
+        0.0
+    };
+    (clutch_time_s, shift_lockout_s)
 }
 
 /// The engine's idle speed: a low quantile of the engine speed while the vehicle moves \[rpm\].

@@ -205,54 +205,7 @@ pub fn estimate(
     let one_gear = driveline.gear_count() == 1;
     let mut notes = Vec::new();
 
-    // Road load: coasting with both pedals released, in gear, no shift near.
-    let mut rows: Vec<[f64; 3]> = Vec::new();
-    let mut rhs = Vec::new();
-    for p in &prepared {
-        let r = &p.experiment.record;
-        for k in 0..r.len() {
-            if p.steady[k]
-                && r.gas_pct[k] == 0.0
-                && r.brake_pct[k] == 0.0
-                && r.speed_mps[k] >= min_speed
-            {
-                let v = r.speed_mps[k];
-                rows.push([
-                    1.0,
-                    v * v,
-                    if p.traction[k] {
-                        ratio_of(p.gear[k])
-                    } else {
-                        0.0
-                    },
-                ]);
-                rhs.push(-p.acceleration[k]);
-            }
-        }
-    }
-    let columns = if one_gear { 2 } else { 3 };
-    if rows.len() < 10 {
-        return Err(CalibrationError::NotIdentifiable(format!(
-            "the coast-downs give {} steady samples above {:.1} km/h: too few for the road load",
-            rows.len(),
-            min_speed * 3.6
-        )));
-    }
-    let a = DMatrix::from_fn(rows.len(), columns, |i, j| rows[i][j]);
-    let b = DVector::from_vec(rhs);
-    let x = non_negative_least_squares(&a, &b).ok_or_else(|| {
-        CalibrationError::NotIdentifiable(
-            "the road load cannot be fitted to the coast-downs".into(),
-        )
-    })?;
-    let rms_error_mps2 = ((&a * &x - &b).norm_squared() / rows.len() as f64).sqrt();
-    let road_load = RoadLoad {
-        constant_mps2: x[0],
-        air_per_speed_squared: x[1],
-        engine_drag_per_ratio_mps2: if one_gear { 0.0 } else { x[2] },
-        samples: rows.len(),
-        rms_error_mps2,
-    };
+    let road_load = fit_road_load(&prepared, min_speed, one_gear, &ratio_of)?;
     if one_gear {
         notes.push(
             "one gear: the engine's (or motor's) drag when coasting cannot be told from the rolling resistance, \
@@ -285,27 +238,7 @@ pub fn estimate(
     }
     let full_load = full_load_map(&full_load_samples, top_speed);
 
-    // Brake: brake held, no accelerator, moving, above coasting.
-    let mut brake_rows = Vec::new();
-    for p in &prepared {
-        let r = &p.experiment.record;
-        for k in 0..r.len() {
-            if p.steady[k]
-                && r.brake_pct[k] > 0.0
-                && r.gas_pct[k] == 0.0
-                && r.speed_mps[k] >= min_speed.max(2.0)
-            {
-                let v = r.speed_mps[k];
-                let ratio = if p.traction[k] {
-                    ratio_of(p.gear[k])
-                } else {
-                    0.0
-                };
-                let extra = -p.acceleration[k] - road_load.coasting_mps2(v, ratio);
-                brake_rows.push((r.brake_pct[k], extra));
-            }
-        }
-    }
+    let brake_rows = brake_samples(&prepared, min_speed, &road_load, &ratio_of);
     let brake = brake_gain(&brake_rows).ok_or_else(|| {
         CalibrationError::NotIdentifiable(format!(
             "the brake (`{}`) has no measurable effect: {} steady braking samples decelerate no more than \
@@ -388,6 +321,94 @@ pub fn estimate(
         brake,
         notes,
     })
+}
+
+/// The road load fitted to the coasting samples: both pedals released, in gear, no shift near, above
+/// `min_speed`; with `one_gear` the engine's drag is not told from the rolling resistance.
+fn fit_road_load(
+    prepared: &[Prepared<'_>],
+    min_speed: f64,
+    one_gear: bool,
+    ratio_of: &dyn Fn(u8) -> f64,
+) -> Result<RoadLoad, CalibrationError> {
+    let mut rows: Vec<[f64; 3]> = Vec::new();
+    let mut rhs = Vec::new();
+    for p in prepared {
+        let r = &p.experiment.record;
+        for k in 0..r.len() {
+            if p.steady[k]
+                && r.gas_pct[k] == 0.0
+                && r.brake_pct[k] == 0.0
+                && r.speed_mps[k] >= min_speed
+            {
+                let v = r.speed_mps[k];
+                rows.push([
+                    1.0,
+                    v * v,
+                    if p.traction[k] {
+                        ratio_of(p.gear[k])
+                    } else {
+                        0.0
+                    },
+                ]);
+                rhs.push(-p.acceleration[k]);
+            }
+        }
+    }
+    let columns = if one_gear { 2 } else { 3 };
+    if rows.len() < 10 {
+        return Err(CalibrationError::NotIdentifiable(format!(
+            "the coast-downs give {} steady samples above {:.1} km/h: too few for the road load",
+            rows.len(),
+            min_speed * 3.6
+        )));
+    }
+    let a = DMatrix::from_fn(rows.len(), columns, |i, j| rows[i][j]);
+    let b = DVector::from_vec(rhs);
+    let x = non_negative_least_squares(&a, &b).ok_or_else(|| {
+        CalibrationError::NotIdentifiable(
+            "the road load cannot be fitted to the coast-downs".into(),
+        )
+    })?;
+    let rms_error_mps2 = ((&a * &x - &b).norm_squared() / rows.len() as f64).sqrt();
+    Ok(RoadLoad {
+        constant_mps2: x[0],
+        air_per_speed_squared: x[1],
+        engine_drag_per_ratio_mps2: if one_gear { 0.0 } else { x[2] },
+        samples: rows.len(),
+        rms_error_mps2,
+    })
+}
+
+/// The braking samples (brake held, no accelerator, moving, no shift near): the pedal \[%\] and the
+/// deceleration above coasting \[m/s²\].
+fn brake_samples(
+    prepared: &[Prepared<'_>],
+    min_speed: f64,
+    road_load: &RoadLoad,
+    ratio_of: &dyn Fn(u8) -> f64,
+) -> Vec<(f64, f64)> {
+    let mut brake_rows = Vec::new();
+    for p in prepared {
+        let r = &p.experiment.record;
+        for k in 0..r.len() {
+            if p.steady[k]
+                && r.brake_pct[k] > 0.0
+                && r.gas_pct[k] == 0.0
+                && r.speed_mps[k] >= min_speed.max(2.0)
+            {
+                let v = r.speed_mps[k];
+                let ratio = if p.traction[k] {
+                    ratio_of(p.gear[k])
+                } else {
+                    0.0
+                };
+                let extra = -p.acceleration[k] - road_load.coasting_mps2(v, ratio);
+                brake_rows.push((r.brake_pct[k], extra));
+            }
+        }
+    }
+    brake_rows
 }
 
 /// The full-load samples as a map: per gear, the medians in speed bins of a twentieth of the top speed.

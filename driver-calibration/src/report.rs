@@ -269,15 +269,30 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
     let mut files = Vec::new();
     let c = calibration;
     let mut md = String::new();
-    let interface = &c.interface;
-    let _ = writeln!(md, "# Identification of {}\n", interface.model_name);
+    let _ = writeln!(md, "# Identification of {}\n", c.interface.model_name);
     let _ = writeln!(
         md,
         "Written by `{}` from the FMU's public interface only ({}; GUID `{}`). Phase 1 of the calibration: the \
          identified model (`model.json`, the format the MPC and the simplified vehicle read) and the \
          feed-forward's vehicle figures (`pi_ff.json`).\n",
-        c.command, c.fmu_file, interface.guid
+        c.command, c.fmu_file, c.interface.guid
     );
+    interface_section(&mut md, c);
+    experiments_section(&mut md, c);
+    driveline_section(&mut md, c);
+    figures_section(&mut md, c, scratch.path(), &mut files)?;
+    model_section(&mut md, c, scratch.path(), &mut files)?;
+    let _ = writeln!(md, "## Times\n");
+    for (stage, seconds) in &c.timings {
+        let _ = writeln!(md, "- {stage}: {seconds:.1} s");
+    }
+    files.push(OutputFile::text("identification.md", md));
+    Ok(files)
+}
+
+/// The interface section: which FMU variable each signal is, and from where.
+fn interface_section(md: &mut String, c: &Calibration) {
+    let interface = &c.interface;
     let _ = writeln!(
         md,
         "## Interface\n\n| signal | FMU variable | unit | from |\n|---|---|---|---|"
@@ -335,7 +350,10 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
             .map_or("unknown".to_string(), |m| format!("{m} kg")),
         interface.mass.source
     );
+}
 
+/// The experiments section: one row per experiment.
+fn experiments_section(md: &mut String, c: &Calibration) {
     let _ = writeln!(
         md,
         "## Experiments\n\nSample time {} s, vehicle communication step {} s; top speed at full accelerator {:.1} km/h. \
@@ -367,7 +385,10 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
             top * KMH_PER_MPS
         );
     }
+}
 
+/// The driveline section: notes, the gear ratios and the shift speeds.
+fn driveline_section(md: &mut String, c: &Calibration) {
     let d = &c.driveline;
     let _ = writeln!(md, "\n## Driveline\n");
     for note in &d.notes {
@@ -399,7 +420,15 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
         line.clutch_time_s,
         line.shift_lockout_s
     );
+}
 
+/// The road load, full load and brake section and its two plots (added to `files`).
+fn figures_section(
+    md: &mut String,
+    c: &Calibration,
+    scratch: &Path,
+    files: &mut Vec<OutputFile>,
+) -> Result<(), CalibrationError> {
     let f = &c.figures;
     let r = &f.road_load;
     let _ = writeln!(
@@ -448,7 +477,7 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
             None => by_gear.push((name, vec![entry])),
         }
     }
-    files.push(plot_file(scratch.path(), "full_load.png", |path| {
+    files.push(plot_file(scratch, "full_load.png", |path| {
         plot_over_speed(
             path,
             "Traction per mass at full accelerator (acceleration + road load)",
@@ -468,7 +497,7 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
         .iter()
         .map(|(v, _)| (v * KMH_PER_MPS, r.resistance_mps2(*v)))
         .collect();
-    files.push(plot_file(scratch.path(), "coast_down.png", |path| {
+    files.push(plot_file(scratch, "coast_down.png", |path| {
         plot_over_speed(
             path,
             "Coast-down of the probe, and the road load without the engine's drag",
@@ -483,7 +512,17 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
         md,
         "\n![full load](plots/full_load.png)\n\n![coast-down](plots/coast_down.png)\n"
     );
+    Ok(())
+}
 
+/// The model section: the fit table, the structures compared, and one plot per experiment (added to
+/// `files`).
+fn model_section(
+    md: &mut String,
+    c: &Calibration,
+    scratch: &Path,
+    files: &mut Vec<OutputFile>,
+) -> Result<(), CalibrationError> {
     let m = &c.model;
     let _ = writeln!(
         md,
@@ -533,7 +572,7 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
             },
             percent(fit)
         );
-        files.push(plot_file(scratch.path(), &name, |path| {
+        files.push(plot_file(scratch, &name, |path| {
             plot_experiment(
                 path,
                 &title,
@@ -546,10 +585,5 @@ pub fn identification(calibration: &Calibration) -> Result<Vec<OutputFile>, Cali
         })?);
         let _ = writeln!(md, "![{}](plots/{name})\n", e.record.name);
     }
-    let _ = writeln!(md, "## Times\n");
-    for (stage, seconds) in &c.timings {
-        let _ = writeln!(md, "- {stage}: {seconds:.1} s");
-    }
-    files.push(OutputFile::text("identification.md", md));
-    Ok(files)
+    Ok(())
 }

@@ -134,17 +134,11 @@ impl Rig {
         (duration_s / self.sample_time_s).round().max(0.0) as usize
     }
 
-    /// Runs `program` from rest for at most `limit_s` and records it as `name`. An FMU that fails or ends the
-    /// simulation mid-experiment is an error naming the experiment, the time and the FMU's reason.
-    pub fn run(
-        &self,
-        name: &str,
-        program: PhaseProgram,
-        limit_s: f64,
-    ) -> Result<Record, CalibrationError> {
+    /// The co-simulation of one experiment: the vehicle alone, its pedals fed from `gas` and `brake` (which
+    /// the supervisor sets), the grade held at 0, the pedals, the speed, the gear and the engine speed
+    /// recorded in that order every sample, for at most `limit_s`.
+    fn config(&self, gas: &Arc<Held>, brake: &Arc<Held>, limit_s: f64) -> CosimConfig {
         let interface = &self.interface;
-        let gas = Arc::new(Held::default());
-        let brake = Arc::new(Held::default());
         let source = |source: &str, function: Arc<Held>, input: &str| SourceConfig {
             name: source.to_string(),
             signal: Signal::Function {
@@ -158,8 +152,8 @@ impl Rig {
             record_by_default: true,
         };
         let mut sources = vec![
-            source(GAS, Arc::clone(&gas), &interface.accelerator.variable),
-            source(BRAKE, Arc::clone(&brake), &interface.brake.variable),
+            source(GAS, Arc::clone(gas), &interface.accelerator.variable),
+            source(BRAKE, Arc::clone(brake), &interface.brake.variable),
         ];
         if let Some(grade) = &interface.road_grade {
             // Flat road: the grade input held at 0 explicitly, whatever its start value.
@@ -186,7 +180,7 @@ impl Rig {
             recorded.push(path(&engine.variable));
         }
         let samples = self.samples(limit_s).max(1);
-        let config = CosimConfig {
+        CosimConfig {
             participants: vec![ParticipantConfig {
                 name: VEHICLE.into(),
                 fmu: self.fmu.clone(),
@@ -201,7 +195,21 @@ impl Rig {
                 recorded: Some(recorded),
                 ..MasterOptions::default()
             },
-        };
+        }
+    }
+
+    /// Runs `program` from rest for at most `limit_s` and records it as `name`. An FMU that fails or ends the
+    /// simulation mid-experiment is an error naming the experiment, the time and the FMU's reason.
+    pub fn run(
+        &self,
+        name: &str,
+        program: PhaseProgram,
+        limit_s: f64,
+    ) -> Result<Record, CalibrationError> {
+        let interface = &self.interface;
+        let gas = Arc::new(Held::default());
+        let brake = Arc::new(Held::default());
+        let config = self.config(&gas, &brake, limit_s);
         let failed = |reason: String| CalibrationError::Experiment {
             experiment: name.to_string(),
             reason,

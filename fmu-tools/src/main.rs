@@ -1,7 +1,7 @@
 //! The `fmu-tools` command line.
 
 use std::error::Error;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -256,49 +256,59 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             controllers,
             record_interval,
             fmu_dir,
-        } => {
-            println!("machine: {}", fmu_tools::machine::description());
-            let mut failed = false;
-            let mut wall_times = Vec::new();
-            let controllers =
-                controllers.unwrap_or_else(|| fmu_tools::scenario::default_controllers().join(","));
-            for controller in controllers
-                .split(',')
-                .map(str::trim)
-                .filter(|c| !c.is_empty())
-            {
-                let report = fmu_tools::soak::soak(
-                    &scenario,
-                    controller,
-                    hours * 3600.0,
-                    record_interval,
-                    fmu_dir.clone(),
-                )?;
-                println!("{report}");
-                failed |= !report.completed || report.non_finite_values > 0;
-                wall_times.push((controller.to_string(), report.wall_s));
-            }
-            // Ratios measured in one run carry over to another machine better than the wall times.
-            if let Some(fastest_s) = wall_times
-                .iter()
-                .map(|(_, wall_s)| *wall_s)
-                .min_by(f64::total_cmp)
-                .filter(|s| *s > 0.0)
-            {
-                let ratios: Vec<String> = wall_times
-                    .iter()
-                    .map(|(controller, wall_s)| format!("{controller} {:.1}", wall_s / fastest_s))
-                    .collect();
-                println!("wall time relative to the fastest: {}", ratios.join(", "));
-            }
-            if failed {
-                return Err("a soak run did not complete cleanly".into());
-            }
-        }
+        } => soak_command(&scenario, hours, controllers, record_interval, fmu_dir)?,
         Command::Info { fmu } => {
             let summary = fmi_host::fmu::inspect(&fmu)?;
             print!("{}", fmu_tools::info::render_info(&summary));
         }
+    }
+    Ok(())
+}
+
+/// `fmu-tools soak`: each controller's long run, its report, and the wall times relative to the fastest.
+fn soak_command(
+    scenario: &Path,
+    hours: f64,
+    controllers: Option<String>,
+    record_interval: f64,
+    fmu_dir: Option<PathBuf>,
+) -> Result<(), Box<dyn Error>> {
+    println!("machine: {}", fmu_tools::machine::description());
+    let mut failed = false;
+    let mut wall_times = Vec::new();
+    let controllers =
+        controllers.unwrap_or_else(|| fmu_tools::scenario::default_controllers().join(","));
+    for controller in controllers
+        .split(',')
+        .map(str::trim)
+        .filter(|c| !c.is_empty())
+    {
+        let report = fmu_tools::soak::soak(
+            scenario,
+            controller,
+            hours * 3600.0,
+            record_interval,
+            fmu_dir.clone(),
+        )?;
+        println!("{report}");
+        failed |= !report.completed || report.non_finite_values > 0;
+        wall_times.push((controller.to_string(), report.wall_s));
+    }
+    // Ratios measured in one run carry over to another machine better than the wall times.
+    if let Some(fastest_s) = wall_times
+        .iter()
+        .map(|(_, wall_s)| *wall_s)
+        .min_by(f64::total_cmp)
+        .filter(|s| *s > 0.0)
+    {
+        let ratios: Vec<String> = wall_times
+            .iter()
+            .map(|(controller, wall_s)| format!("{controller} {:.1}", wall_s / fastest_s))
+            .collect();
+        println!("wall time relative to the fastest: {}", ratios.join(", "));
+    }
+    if failed {
+        return Err("a soak run did not complete cleanly".into());
     }
     Ok(())
 }

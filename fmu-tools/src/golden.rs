@@ -161,8 +161,18 @@ pub fn golden_path(repo_root: &Path) -> PathBuf {
 /// on `threads` worker threads (default: one per core), and gives their figures. `Err` names every run that did
 /// not complete or has no metrics.
 pub fn measure(context: &ScenarioContext, threads: Option<usize>) -> Result<GoldenFigures, String> {
+    measure_scenarios(context, &GOLDEN_SCENARIOS, threads)
+}
+
+/// [`measure`] for the scenarios `names` (file stems of `<repo>/tools/scenarios`): the same figures for runs
+/// that are not golden, such as the simplified vehicle's beside the truck it was identified from.
+pub fn measure_scenarios(
+    context: &ScenarioContext,
+    names: &[&str],
+    threads: Option<usize>,
+) -> Result<GoldenFigures, String> {
     let scenarios_dir = context.repo_root.join("tools").join("scenarios");
-    let scenarios = GOLDEN_SCENARIOS
+    let scenarios = names
         .iter()
         .map(|name| Scenario::from_file(&scenarios_dir.join(format!("{name}.toml"))))
         .collect::<Result<Vec<_>, ScenarioError>>()

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-vehicle/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-vehicle -->
-<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{797f6c49-fd54-d091-a986-d8152f158634}" description="Reference truck: longitudinal physics of a 4x2 tractor with semi-trailer (9 L or 16 L engine, 12-speed AMT, 15-40 t), or (model = simplified) the linear model identified from it" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Vehicle" guid="{76a729d2-7ab2-eab7-f504-16bb59965050}" description="Reference truck: longitudinal physics of a 4x2 tractor with semi-trailer (9 L or 16 L engine, 12-speed AMT, 15-40 t), or (model = simplified) the linear model identified from it" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Vehicle" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -192,7 +192,7 @@
       <Enumeration declaredType="VehicleModel" start="1"/>
     </ScalarVariable>
     <!-- 32 -->
-    <ScalarVariable name="model_file" valueReference="121" description="Model file (JSON) of the simplified vehicle; empty = the one shipped in resources/ (9 L, 40 t truck)" causality="parameter" variability="fixed">
+    <ScalarVariable name="model_file" valueReference="121" description="Model file (JSON) of the simplified vehicle; empty = the one shipped in resources/ (calibrated from the 9 L, 40 t truck), run at 10 ms steps" causality="parameter" variability="fixed">
       <String start=""/>
     </ScalarVariable>
     <!-- 33 -->

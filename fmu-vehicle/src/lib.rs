@@ -1,6 +1,7 @@
 //! `Vehicle.fmu`: the vehicle models of `vehicle-model` as an FMI 2.0 co-simulation slave: the physical
 //! reference truck, or (parameter `model = simplified`) the simplified vehicle identified from it, read from a
-//! model file (by default `resources/simplified_model.json` of the FMU).
+//! model file (by default `resources/calibrated_model.json` of the FMU, the model `fmu-tools calibrate`
+//! identifies from the 9 L, 40 t truck) and run at steps of at most 10 ms.
 //!
 //! This crate is only the variable table and a few lines of glue; every FMI function lives in `fmi-slave`.
 //! The variable names are the FMU's public interface, wired by name in simulator rigs: keep them stable.
@@ -11,11 +12,16 @@ use fmi_slave::{
     variable, Accessor, DefaultExperiment, EnumItem, EnumType, InstanceContext, Log, ModelInfo,
     RangePolicy, SlaveModel, StepError, StepTiming, Variable,
 };
-use vehicle_ident::{model_file_path, IdentifiedModel, SHIPPED_MODEL_FILE};
+use vehicle_ident::{model_file_path_or, IdentifiedModel, CALIBRATED_MODEL_FILE};
 use vehicle_model::{
     ranges, EngineKind, ParamRange, ReferenceTruck, SimplifiedVehicle, TruckInputs, TruckOutputs,
     TruckParams,
 };
+
+/// The model file shipped in the FMU's `resources/` folder, used when `model_file` is empty: the model
+/// `fmu-tools calibrate` identifies from the reference truck (9 L, 40 t). The folder also holds
+/// `simplified_model.json`, the MPC's prediction model (`fmu-tools identify`), which Driver.fmu ships.
+pub const SHIPPED_MODEL_FILE: &str = CALIBRATED_MODEL_FILE;
 
 /// `model`: which vehicle model runs (the FMU enumeration values).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,7 +135,7 @@ impl Vehicle {
     /// The model file the simplified vehicle reads: `model_file` as set (relative to the working directory),
     /// or the shipped file in the resources folder when it is empty.
     fn model_path(&self) -> Result<PathBuf, String> {
-        model_file_path(&self.model_file, self.resource_dir.as_deref()).ok_or_else(|| {
+        model_file_path_or(&self.model_file, self.resource_dir.as_deref(), SHIPPED_MODEL_FILE).ok_or_else(|| {
             format!(
                 "parameter `model` is simplified and `model_file` is empty, but the master gave no resources \
                  folder (fmuResourceLocation) to find the shipped {SHIPPED_MODEL_FILE} in: set `model_file`"
@@ -141,7 +147,7 @@ impl Vehicle {
 /// Loads the simplified vehicle from `path`; the error names the path and the problem.
 fn load_simplified(path: &Path) -> Result<SimplifiedVehicle, String> {
     IdentifiedModel::load(path)
-        .and_then(SimplifiedVehicle::new)
+        .and_then(|model| SimplifiedVehicle::with_step_at_most(model, vehicle_model::FINE_STEP_S))
         .map_err(|e| {
             format!(
                 "parameter `model_file`: the model file {}: {e}",
@@ -361,7 +367,7 @@ static VARIABLES: &[Variable<Vehicle>] = &[
         "Vehicle model: reference (the physical truck) or simplified (the identified linear model of model_file)"),
     variable!("model_file", 121, Parameter, Fixed,
         Accessor::String { get: |m| m.model_file.as_str(), set: Some(|m, v| m.model_file = v.to_string()), start: Some("") },
-        "Model file (JSON) of the simplified vehicle; empty = the one shipped in resources/ (9 L, 40 t truck)"),
+        "Model file (JSON) of the simplified vehicle; empty = the one shipped in resources/ (calibrated from the 9 L, 40 t truck), run at 10 ms steps"),
     variable!("fault_stop_time", 122, Parameter, Fixed,
         Accessor::settable_real(|m| m.stop_fault.time_s, |m, v| m.stop_fault.time_s = v, 0.0, Some(0.0), Some(1e9), "s", RangePolicy::Refuse),
         "Fault injection: time at which the FMU ends the run itself, as fault_stop_kind says [s]; 0 = never"),

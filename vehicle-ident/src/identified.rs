@@ -62,8 +62,22 @@ pub const SHIPPED_MODEL_FILE: &str = "simplified_model.json";
 /// [`SHIPPED_MODEL_FILE`] in the FMU's resources folder; `None` when `model_file` is empty and the master gave
 /// no resources folder.
 pub fn model_file_path(model_file: &str, resource_dir: Option<&Path>) -> Option<PathBuf> {
+    model_file_path_or(model_file, resource_dir, SHIPPED_MODEL_FILE)
+}
+
+/// The model file `fmu-tools calibrate` identifies from the reference truck (9 L, 40 t) through the
+/// vehicle's public interface only (issue 13); Vehicle.fmu ships it beside [`SHIPPED_MODEL_FILE`].
+pub const CALIBRATED_MODEL_FILE: &str = "calibrated_model.json";
+
+/// [`model_file_path`] with `shipped` (a file name in the resources folder) as the file read when
+/// `model_file` is empty: Vehicle.fmu and Driver.fmu need not ship the same default.
+pub fn model_file_path_or(
+    model_file: &str,
+    resource_dir: Option<&Path>,
+    shipped: &str,
+) -> Option<PathBuf> {
     if model_file.is_empty() {
-        resource_dir.map(|dir| dir.join(SHIPPED_MODEL_FILE))
+        resource_dir.map(|dir| dir.join(shipped))
     } else {
         Some(PathBuf::from(model_file))
     }

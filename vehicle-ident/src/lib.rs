@@ -12,13 +12,15 @@ pub mod arx;
 pub mod fit;
 pub mod gear_selector;
 pub mod identified;
+pub mod resample;
 pub mod state_space;
 
 use std::fmt;
 
 pub use gear_selector::GearSelector;
 pub use identified::{
-    model_file_path, GearScaling, IdentifiedModel, ModelFileError, SHIPPED_MODEL_FILE,
+    model_file_path, model_file_path_or, GearScaling, IdentifiedModel, ModelFileError,
+    CALIBRATED_MODEL_FILE, SHIPPED_MODEL_FILE,
 };
 
 /// Why a model cannot be fitted.

@@ -21,7 +21,7 @@ use vehicle_ident::identified::{
 use vehicle_ident::state_space::{
     canonical_state_after_constant_past, minimal_realisation, observable_canonical,
 };
-use vehicle_model::{SimplifiedVehicle, TruckInputs};
+use vehicle_model::SimplifiedVehicle;
 
 use crate::driveline::{engaged_gears, DrivelineEstimate, GearSource};
 use crate::experiments::{Experiment, Kind, Role};
@@ -201,20 +201,10 @@ pub fn simulate(
     model: &IdentifiedModel,
     experiment: &Experiment,
 ) -> Result<Vec<f64>, CalibrationError> {
-    let mut vehicle = SimplifiedVehicle::new(model.clone()).map_err(|e| {
-        CalibrationError::NotIdentifiable(format!("the identified model is not usable: {e}"))
-    })?;
     let record = &experiment.record;
-    let mut speed = Vec::with_capacity(record.len());
-    for k in 0..record.len() {
-        speed.push(vehicle.outputs().speed_mps);
-        vehicle.step(&TruckInputs {
-            accelerator_pedal_pct: record.gas_pct[k],
-            brake_pedal_pct: record.brake_pct[k],
-            road_grade: 0.0,
-        });
-    }
-    Ok(speed)
+    SimplifiedVehicle::speed_response(model.clone(), &record.gas_pct, &record.brake_pct).map_err(
+        |e| CalibrationError::NotIdentifiable(format!("the identified model is not usable: {e}")),
+    )
 }
 
 /// The fit table's line of every validation experiment joined.

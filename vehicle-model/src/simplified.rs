@@ -399,6 +399,27 @@ impl SimplifiedVehicle {
         self.sample_time_s
     }
 
+    /// The speed [m/s] at each model sample of an open-loop run of `model` from its initial state on a flat
+    /// road, the pedals [%] given per sample (`accelerator_pct[k]`, `brake_pct[k]` held over sample `k`): the
+    /// model's answer to a recorded experiment, for fits. The shorter of the two pedal series sets the length.
+    pub fn speed_response(
+        model: IdentifiedModel,
+        accelerator_pct: &[f64],
+        brake_pct: &[f64],
+    ) -> Result<Vec<f64>, ModelFileError> {
+        let mut vehicle = Self::new(model)?;
+        let mut speed_mps = Vec::with_capacity(accelerator_pct.len().min(brake_pct.len()));
+        for (&accelerator_pedal_pct, &brake_pedal_pct) in accelerator_pct.iter().zip(brake_pct) {
+            speed_mps.push(vehicle.outputs().speed_mps);
+            vehicle.step(&TruckInputs {
+                accelerator_pedal_pct,
+                brake_pedal_pct,
+                road_grade: 0.0,
+            });
+        }
+        Ok(speed_mps)
+    }
+
     /// Samples taken since construction.
     pub fn steps_taken(&self) -> u64 {
         self.steps

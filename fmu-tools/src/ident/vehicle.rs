@@ -8,7 +8,7 @@ use nalgebra::{DMatrix, DVector};
 use vehicle_ident::identified::{
     Driveline, GearScaling, IdentifiedModel, LinearModel, Provenance, FORMAT_VERSION,
 };
-use vehicle_model::{SimplifiedVehicle, TruckInputs};
+use vehicle_model::SimplifiedVehicle;
 
 use super::data::Experiment;
 use super::IdentError;
@@ -422,16 +422,6 @@ pub fn simulate_vehicle(
     model: &IdentifiedModel,
     experiment: &Experiment,
 ) -> Result<Vec<f64>, IdentError> {
-    let mut vehicle = SimplifiedVehicle::new(model.clone())
-        .map_err(|e| IdentError::Data(format!("the identified model is unusable: {e}")))?;
-    let mut speed = Vec::with_capacity(experiment.len());
-    for k in 0..experiment.len() {
-        speed.push(vehicle.outputs().speed_mps);
-        vehicle.step(&TruckInputs {
-            accelerator_pedal_pct: experiment.gas_pct[k],
-            brake_pedal_pct: experiment.brake_pct[k],
-            road_grade: 0.0,
-        });
-    }
-    Ok(speed)
+    SimplifiedVehicle::speed_response(model.clone(), &experiment.gas_pct, &experiment.brake_pct)
+        .map_err(|e| IdentError::Data(format!("the identified model is unusable: {e}")))
 }

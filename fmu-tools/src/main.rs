@@ -228,9 +228,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("ssp")) =>
         {
-            if args.cycle.is_some() || args.controller.is_some() {
+            if args.cycle.is_some() || args.controller.is_some() || !args.set.is_empty() {
                 return Err(
-                    "--cycle and --controller apply to scenarios: an SSP package runs its system \
+                    "--cycle, --controller and --set apply to scenarios: an SSP package runs its system \
                             as it is (export another run with `fmu-tools ssp export --controller`)"
                         .into(),
                 );

@@ -397,6 +397,51 @@ pub struct RunArgs {
     /// Switch the FMUs' debug logging on (loggingOn) and print their messages as they arrive.
     #[arg(long)]
     pub fmu_log: bool,
+    /// Set a parameter of one of the scenario's FMUs for this run, on top of the scenario's (repeatable):
+    /// `--set vehicle.mass=20000`, `--set driver.gas_kp=300`, `--set vehicle.engine=dc16` (an enumeration by
+    /// item). A controller variant's own parameters are set after it.
+    #[arg(long = "set", value_name = "FMU.NAME=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Applies `--set FMU.NAME=VALUE` to the scenario's FMU parameters: `true`/`false` a Boolean, a whole number an
+/// Integer (a Real parameter takes it exactly), another number a Real, anything else a String or an enumeration
+/// item; the FMU must be one of the scenario's (the variable is checked when the run is prepared).
+pub fn apply_settings(
+    scenario: &mut crate::scenario::Scenario,
+    settings: &[String],
+) -> Result<(), String> {
+    use fmi_host::cosim::ParameterValue;
+    for setting in settings {
+        let (path, value) = setting
+            .split_once('=')
+            .ok_or_else(|| format!("--set {setting:?}: expected FMU.NAME=VALUE"))?;
+        let (fmu, name) = path
+            .split_once('.')
+            .filter(|(fmu, name)| !fmu.is_empty() && !name.is_empty())
+            .ok_or_else(|| format!("--set {setting:?}: expected FMU.NAME=VALUE"))?;
+        let names: Vec<&str> = scenario.fmus.iter().map(|f| f.name.as_str()).collect();
+        let names = names.join(", ");
+        let spec = scenario
+            .fmus
+            .iter_mut()
+            .find(|f| f.name == fmu)
+            .ok_or_else(|| {
+                format!("--set {setting:?}: the scenario has no FMU {fmu:?} (FMUs: {names})")
+            })?;
+        let value = value.trim();
+        let parsed = match value {
+            "true" => ParameterValue::Boolean(true),
+            "false" => ParameterValue::Boolean(false),
+            _ => match (value.parse::<i64>(), value.parse::<f64>()) {
+                (Ok(v), _) => ParameterValue::Integer(v),
+                (_, Ok(v)) => ParameterValue::Real(v),
+                _ => ParameterValue::Text(value.to_string()),
+            },
+        };
+        spec.parameters.insert(name.to_string(), parsed);
+    }
+    Ok(())
 }
 
 /// `fmu-tools suite` arguments.
@@ -425,6 +470,7 @@ pub struct SuiteArgs {
 pub fn run_command(args: &RunArgs) -> Result<(), Box<dyn std::error::Error>> {
     let context = ScenarioContext::discover(args.fmu_dir.clone());
     let mut scenario = Scenario::from_file(&args.scenario)?;
+    apply_settings(&mut scenario, &args.set)?;
     if let Some(cycle) = &args.cycle {
         scenario.use_cycle(&std::path::absolute(cycle)?);
     }

@@ -273,3 +273,57 @@ fn the_suite_exits_non_zero_when_a_run_cannot_start() {
     assert!(out.join("good/default/trace.csv").is_file());
     assert!(out.join("report.md").is_file());
 }
+
+/// The last recorded `vehicle.speed` of `trace.csv` in `folder`.
+fn last_vehicle_speed(folder: &Path) -> f64 {
+    let trace = std::fs::read_to_string(folder.join("trace.csv")).expect("the run's trace.csv");
+    let header: Vec<&str> = trace.lines().next().expect("a header").split(',').collect();
+    let column = header
+        .iter()
+        .position(|name| *name == "\"vehicle.speed\"")
+        .expect("a vehicle.speed column");
+    let last = trace.lines().last().expect("a row");
+    last.split(',')
+        .nth(column)
+        .and_then(|cell| cell.parse().ok())
+        .expect("a speed in the last row")
+}
+
+#[test]
+fn run_sets_a_parameter_given_on_the_command_line_on_top_of_the_scenario() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = dir.path().join("vehicle_only.toml");
+    std::fs::write(&scenario, VEHICLE_ONLY).unwrap();
+    let scenario = scenario.display().to_string();
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.path().join(name);
+        let mut args = vec!["run", &scenario, "--out"];
+        let out_text = out.display().to_string();
+        args.push(&out_text);
+        args.extend_from_slice(extra);
+        let output = fmu_tools(&args);
+        assert!(output.status.success(), "{}", text(&output));
+        last_vehicle_speed(&out.join("vehicle_only/default"))
+    };
+    let as_written_mps = run("default", &[]);
+    let light_mps = run("light", &["--set", "vehicle.mass=15000"]);
+    let heavy_mps = run("heavy", &["--set", "vehicle.mass=40000.0"]);
+    // The same pedal for 2 s: a lighter truck is faster.
+    assert!(
+        light_mps > heavy_mps + 0.05,
+        "{light_mps} vs {heavy_mps} m/s"
+    );
+    assert!(as_written_mps > 0.0);
+
+    let refused = |setting: &str, expected: &str| {
+        let out = dir.path().join("refused").display().to_string();
+        let output = fmu_tools(&["run", &scenario, "--out", &out, "--set", setting]);
+        assert_eq!(output.status.code(), Some(1), "{}", text(&output));
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(stderr.contains(expected), "{setting}: {stderr}");
+    };
+    refused("driver.gas_kp=300", "no FMU \"driver\" (FMUs: vehicle)");
+    refused("vehicle.no_such_parameter=1", "no_such_parameter");
+    refused("vehicle.mass", "expected FMU.NAME=VALUE");
+    refused("vehicle.engine=dc12", "dc12");
+}

@@ -293,6 +293,7 @@ fn the_windows_master_under_wine_follows_the_linux_master_on_the_arb_transient()
             log_calls: None,
             fmu_dir: Some(fmu_dir.clone()),
             fmu_log: false,
+            set: Vec::new(),
         })
         .expect("the Linux run");
         let windows_out = out.path().join("win64");

@@ -130,13 +130,15 @@ def test_exported_arb_transient_runs_in_ecos_with_the_engine_and_controller_set(
     assert abs(theirs - scenario) <= 0.05
 
 
-def test_run_of_a_package_refuses_the_scenario_options(exported, tmp_path):
+@pytest.mark.parametrize("option", [["--controller", "pid"], ["--set", "vehicle.mass=20000"]])
+def test_run_of_a_package_refuses_the_scenario_options(exported, tmp_path, option):
     ran = subprocess.run(
-        [str(fmu_tools()), "run", str(exported), "--controller", "pid", "--out", str(tmp_path)],
+        [str(fmu_tools()), "run", str(exported), *option, "--out", str(tmp_path)],
         capture_output=True, text=True, timeout=60,
     )
     assert ran.returncode != 0
-    assert "--controller apply to scenarios" in ran.stderr
+    assert "--cycle, --controller and --set apply to scenarios" in ran.stderr
+    assert not any(tmp_path.iterdir()), "nothing written"
 
 
 def test_export_refuses_what_a_package_cannot_carry(tmp_path):

@@ -404,21 +404,19 @@ pub struct RunArgs {
     pub set: Vec<String>,
 }
 
-/// Applies `--set FMU.NAME=VALUE` to the scenario's FMU parameters: `true`/`false` a Boolean, a whole number an
-/// Integer (a Real parameter takes it exactly), another number a Real, anything else a String or an enumeration
-/// item; the FMU must be one of the scenario's (the variable is checked when the run is prepared).
+/// Applies `--set FMU.NAME=VALUE` to the scenario's FMU parameters, the value read as the variable's type in
+/// that FMU's model description (as `simulate --start-value` reads it); the FMU must be one of the scenario's
+/// (it is loaded into `fmus`, where the run finds it).
 pub fn apply_settings(
     scenario: &mut crate::scenario::Scenario,
+    context: &ScenarioContext,
+    fmus: &FmuCache,
     settings: &[String],
 ) -> Result<(), String> {
-    use fmi_host::cosim::ParameterValue;
     for setting in settings {
-        let (path, value) = setting
-            .split_once('=')
-            .ok_or_else(|| format!("--set {setting:?}: expected FMU.NAME=VALUE"))?;
-        let (fmu, name) = path
+        let (fmu, assignment) = setting
             .split_once('.')
-            .filter(|(fmu, name)| !fmu.is_empty() && !name.is_empty())
+            .filter(|(fmu, assignment)| !fmu.is_empty() && assignment.contains('='))
             .ok_or_else(|| format!("--set {setting:?}: expected FMU.NAME=VALUE"))?;
         let names: Vec<&str> = scenario.fmus.iter().map(|f| f.name.as_str()).collect();
         let names = names.join(", ");
@@ -429,17 +427,13 @@ pub fn apply_settings(
             .ok_or_else(|| {
                 format!("--set {setting:?}: the scenario has no FMU {fmu:?} (FMUs: {names})")
             })?;
-        let value = value.trim();
-        let parsed = match value {
-            "true" => ParameterValue::Boolean(true),
-            "false" => ParameterValue::Boolean(false),
-            _ => match (value.parse::<i64>(), value.parse::<f64>()) {
-                (Ok(v), _) => ParameterValue::Integer(v),
-                (_, Ok(v)) => ParameterValue::Real(v),
-                _ => ParameterValue::Text(value.to_string()),
-            },
-        };
-        spec.parameters.insert(name.to_string(), parsed);
+        let path = context.fmu_path(&spec.path);
+        let loaded = fmus
+            .get(&path)
+            .map_err(|e| format!("--set {setting:?}: {}: {e}", path.display()))?;
+        let (name, value) =
+            crate::simulate::start_value(loaded.model_description(), assignment, "--set")?;
+        spec.parameters.insert(name, value);
     }
     Ok(())
 }
@@ -470,11 +464,11 @@ pub struct SuiteArgs {
 pub fn run_command(args: &RunArgs) -> Result<(), Box<dyn std::error::Error>> {
     let context = ScenarioContext::discover(args.fmu_dir.clone());
     let mut scenario = Scenario::from_file(&args.scenario)?;
-    apply_settings(&mut scenario, &args.set)?;
+    let fmus = FmuCache::default();
+    apply_settings(&mut scenario, &context, &fmus, &args.set)?;
     if let Some(cycle) = &args.cycle {
         scenario.use_cycle(&std::path::absolute(cycle)?);
     }
-    let fmus = FmuCache::default();
     let controllers = match &args.controller {
         Some(controller) => vec![Some(controller.clone())],
         None => scenario.controller_runs(&context, &fmus)?,

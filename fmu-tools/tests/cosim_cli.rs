@@ -326,4 +326,6 @@ fn run_sets_a_parameter_given_on_the_command_line_on_top_of_the_scenario() {
     refused("vehicle.no_such_parameter=1", "no_such_parameter");
     refused("vehicle.mass", "expected FMU.NAME=VALUE");
     refused("vehicle.engine=dc12", "dc12");
+    // Read as the variable's type in the FMU's model description, as `simulate --start-value` reads it.
+    refused("vehicle.mass=heavy", "is not a number");
 }

@@ -224,7 +224,8 @@ impl ScenarioContext {
         self.repo_root.join(path)
     }
 
-    fn fmu_path(&self, path: &str) -> PathBuf {
+    /// An FMU path of a scenario, in the FMU folder.
+    pub(crate) fn fmu_path(&self, path: &str) -> PathBuf {
         self.fmu_dir.join(path)
     }
 }

@@ -169,24 +169,26 @@ pub fn load(path: &Path) -> Result<Fmu, Box<dyn Error>> {
     }
 }
 
-/// `NAME=VALUE` as a start value of the variable's type (an enumeration item by name or value).
+/// `NAME=VALUE` as a start value of the variable's type (an enumeration item by name or value); errors name
+/// the command-line `option` it came with.
 pub fn start_value(
     description: &ModelDescription,
     text: &str,
+    option: &str,
 ) -> Result<(String, ParameterValue), String> {
     let (name, value) = text
         .split_once('=')
         .map(|(n, v)| (n.trim(), v.trim()))
-        .ok_or_else(|| format!("--start-value {text:?}: expected NAME=VALUE"))?;
+        .ok_or_else(|| format!("{option} {text:?}: expected NAME=VALUE"))?;
     let variable = description.variable(name).ok_or_else(|| {
         format!(
-            "--start-value {text:?}: {} has no variable `{name}`",
+            "{option} {text:?}: {} has no variable `{name}`",
             description.model_name
         )
     })?;
     let bad = |what: &str| {
         format!(
-            "--start-value {text:?}: `{name}` is {} and {value:?} is not {what}",
+            "{option} {text:?}: `{name}` is {} and {value:?} is not {what}",
             variable.variable_type()
         )
     };
@@ -289,7 +291,7 @@ pub fn simulate_loaded(fmu: &Fmu, args: &SimulateArgs) -> Result<Simulation, Box
     let parameters = args
         .start_values
         .iter()
-        .map(|text| start_value(description, text))
+        .map(|text| start_value(description, text, "--start-value"))
         .collect::<Result<Vec<_>, _>>()?;
     let sources = match &args.input_file {
         Some(path) => input_sources(description, &instance, &InputTable::read(path)?)?,

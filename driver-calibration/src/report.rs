@@ -3,7 +3,6 @@
 
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::OnceLock;
 
 use plotters::prelude::*;
 
@@ -11,22 +10,11 @@ use crate::experiments::Role;
 use crate::output::OutputFile;
 use crate::{Calibration, CalibrationError};
 
-/// The font the plots use (Debian `fonts-dejavu-core`); `FMU_TOOLS_FONT` names another TTF file.
-const FONT_PATH: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 const KMH_PER_MPS: f64 = 3.6;
 
 /// Registers the plot font once per process; `false` when there is none (plots are drawn without text).
 fn plot_font() -> bool {
-    static FONT: OnceLock<bool> = OnceLock::new();
-    *FONT.get_or_init(|| {
-        let path = std::env::var("FMU_TOOLS_FONT").unwrap_or_else(|_| FONT_PATH.to_string());
-        let Ok(bytes) = std::fs::read(&path) else {
-            return false;
-        };
-        // plotters keeps fonts for the whole process; read once, so leaking it is bounded.
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok()
-    })
+    plot_font::register().is_ok()
 }
 
 type PlotResult = Result<(), Box<dyn std::error::Error>>;

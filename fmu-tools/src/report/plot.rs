@@ -2,7 +2,6 @@
 //! several runs of one scenario over the same stretch.
 
 use std::path::Path;
-use std::sync::OnceLock;
 
 use plotters::prelude::*;
 
@@ -10,25 +9,7 @@ use drive_metrics::metrics::{speed_band, Trace};
 
 use super::KMH_PER_MPS;
 
-/// The font the plots use (Debian `fonts-dejavu-core`); `FMU_TOOLS_FONT` names another TTF file.
-pub const FONT_PATH: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
-/// Registers the plot font once per process; `Err` says why plots have no text.
-pub fn plot_font() -> Result<(), &'static str> {
-    static FONT: OnceLock<Result<(), String>> = OnceLock::new();
-    FONT.get_or_init(|| {
-        let path = std::env::var("FMU_TOOLS_FONT").unwrap_or_else(|_| FONT_PATH.to_string());
-        let bytes = std::fs::read(&path).map_err(|e| {
-            format!("plots drawn without text: cannot read the font {path} ({e}); install fonts-dejavu-core")
-        })?;
-        // plotters keeps fonts for the whole process; the font is read once, so leaking it is bounded.
-        let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-        plotters::style::register_font("sans-serif", FontStyle::Normal, bytes)
-            .map_err(|_| format!("plots drawn without text: {path} is not a usable TrueType font"))
-    })
-    .as_ref()
-    .map_err(String::as_str)
-    .copied()
-}
+pub use plot_font::{register as plot_font, FONT_PATH};
 
 /// What to draw in [`plot_run`].
 #[derive(Debug, Clone, Copy, PartialEq)]

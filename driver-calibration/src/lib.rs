@@ -10,12 +10,13 @@
 //!    load, full load, brake) and the identified [`model`] with its fits on the validation experiments.
 //!
 //! [`Calibration::files`] gives the output folder's files (`model.json`, `identification.md` with its plots,
-//! `interface.json`, `pi_ff.json`), which [`output::write_folder`] writes all at once. The tuning of the
-//! controllers and the calibrated `Driver.fmu` (phase 2) will add steps after the identification and files to
-//! the same folder.
+//! `interface.json`, `pi_ff.json` and, given the packaged driver, the calibrated `Driver.fmu`:
+//! [`calibrated_driver`]), which [`output::write_folder`] writes all at once. The tuning of the controllers
+//! will add a step after the identification.
 
 #![forbid(unsafe_code)]
 
+pub mod calibrated_driver;
 pub mod driveline;
 mod error;
 pub mod experiments;
@@ -60,6 +61,8 @@ pub struct CalibrateOptions {
     pub sample_time_s: f64,
     /// The command line, recorded in the model file's provenance.
     pub command: String,
+    /// The packaged driver to write a calibrated copy of (`Driver.fmu` in the output); `None`: no copy.
+    pub driver_fmu: Option<PathBuf>,
 }
 
 impl CalibrateOptions {
@@ -70,6 +73,7 @@ impl CalibrateOptions {
             interface: None,
             sample_time_s: 0.1,
             command: "fmu-tools calibrate".into(),
+            driver_fmu: None,
         }
     }
 }
@@ -121,6 +125,8 @@ pub struct Calibration {
     pub comparison: Vec<(String, Option<f64>, Option<f64>)>,
     /// Wall time per stage \[s\].
     pub timings: Vec<(String, f64)>,
+    /// The packaged driver the output's calibrated `Driver.fmu` is a copy of.
+    pub driver_fmu: Option<PathBuf>,
 }
 
 /// `interface.json`: what is connected and how the calibration reads the vehicle.
@@ -150,6 +156,15 @@ pub fn calibrate(
         return Err(CalibrationError::Options(format!(
             "--sample-time {ts} s must be a whole number of microseconds from {min_s} to {max_s} s"
         )));
+    }
+    if let Some(driver) = &options.driver_fmu {
+        // Found out before the experiments, not after them.
+        if !driver.is_file() {
+            return Err(CalibrationError::Options(format!(
+                "the driver FMU {} to calibrate a copy of does not exist (package it with `fmu-tools package`)",
+                driver.display()
+            )));
+        }
     }
     let mut timings = Vec::new();
     let mut clock = Instant::now();
@@ -282,6 +297,7 @@ pub fn calibrate(
         fits,
         comparison,
         timings,
+        driver_fmu: options.driver_fmu.clone(),
     })
 }
 
@@ -315,7 +331,47 @@ impl Calibration {
             OutputFile::text("pi_ff.json", json(&self.figures)?),
         ];
         files.extend(report::identification(self)?);
+        if let Some(driver) = &self.driver_fmu {
+            let copy = calibrated_driver::calibrated_driver(driver, &self.driver_calibration())?;
+            files.push(OutputFile {
+                path: "Driver.fmu".into(),
+                bytes: copy.fmu,
+            });
+        }
         Ok(files)
+    }
+
+    /// What the calibrated driver's `resources/calibration.json` holds: the feed-forward's vehicle figures,
+    /// the gain scheduling and shift forecast only where the signals they need are connected, and the
+    /// identified model.
+    pub fn driver_calibration(&self) -> calibrated_driver::CalibrationFile {
+        let mut start_values = std::collections::BTreeMap::new();
+        if let Ok(serde_json::Value::Object(figures)) =
+            serde_json::to_value(&self.figures.parameters)
+        {
+            start_values.extend(figures);
+        }
+        // Without the engine speed the total ratio is the start value's and the scaling would be wrong;
+        // without the gear no shift can be forecast.
+        start_values.insert(
+            "gas_gain_scheduling".into(),
+            self.interface.engine_speed.is_some().into(),
+        );
+        start_values.insert(
+            "mpc_shift_forecast".into(),
+            self.interface.gear.is_some().into(),
+        );
+        calibrated_driver::CalibrationFile {
+            description: format!(
+                "The defaults of this Driver.fmu, calibrated by fmu-tools calibrate to {}",
+                self.interface.model_name
+            ),
+            vehicle: format!("{} ({})", self.fmu_file, self.interface.model_name),
+            command: self.command.clone(),
+            start_values,
+            notes: Vec::new(),
+            prediction_model: self.model.clone(),
+        }
     }
 
     /// Writes [`Self::files`] into `dir` all at once (see [`output::write_folder`]).

@@ -10,6 +10,7 @@
 mod description;
 mod error;
 mod read;
+mod rewrite;
 mod variable;
 mod write;
 
@@ -20,6 +21,7 @@ pub use description::{
     UnitDefinitions, Unknown, Unknowns,
 };
 pub use error::ModelDescriptionError;
+pub use rewrite::{derived_guid, guid_of_bytes, rewrite_guid_and_starts};
 pub use variable::{
     Annotations, BooleanVariable, Causality, EnumerationVariable, Initial, IntegerVariable,
     RealVariable, ScalarVariable, StringVariable, Variability, VariableKind, VariableType,

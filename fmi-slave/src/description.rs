@@ -60,24 +60,9 @@ fn interface_text<M: SlaveModel>() -> String {
         .unwrap_or_else(|_| format!("{interface:?}"))
 }
 
-/// A UUID-shaped 128-bit FNV-1a hash: stable across Rust versions and platforms (unlike `DefaultHasher`).
+/// A UUID-shaped 128-bit FNV-1a hash (one definition with the calibrated copies' derived GUIDs).
 fn guid_of(text: &str) -> String {
-    const OFFSET: u128 = 0x6c62272e07bb014262b821756295c58d;
-    const PRIME: u128 = 0x0000000001000000000000000000013B;
-    let mut hash = OFFSET;
-    for byte in text.bytes() {
-        hash ^= u128::from(byte);
-        hash = hash.wrapping_mul(PRIME);
-    }
-    let hex = format!("{hash:032x}");
-    format!(
-        "{{{}-{}-{}-{}-{}}}",
-        &hex[0..8],
-        &hex[8..12],
-        &hex[12..16],
-        &hex[16..20],
-        &hex[20..32]
-    )
+    fmi_schema::guid_of_bytes(text.as_bytes())
 }
 
 fn build<M: SlaveModel>(guid: String) -> schema::ModelDescription {

@@ -17,6 +17,7 @@ pub mod fuzzing;
 pub mod instance;
 pub mod logger;
 pub mod model;
+pub mod resource_starts;
 pub mod state;
 #[cfg(feature = "testing")]
 pub mod testing;

@@ -110,6 +110,11 @@ pub trait SlaveModel: Sized + 'static {
     /// Advances the model by one fixed step, using the inputs as currently set.
     fn step(&mut self, log: &Log<'_>) -> Result<(), StepError>;
 
+    /// A file in the FMU's `resources/` whose `start_values` replace the table's start values when a copy of
+    /// the FMU ships it (a calibrated copy): applied after [`Self::instantiate`] and at every reset, and the
+    /// copy's GUID is derived from it (see the `resource_starts` module). `None`: the FMU has no such copies.
+    const START_VALUES_RESOURCE: Option<&'static str> = None;
+
     /// Whether [`Self::save_state`] and [`Self::load_state`] are implemented: the FMU then declares
     /// `canGetAndSetFMUstate` and `canSerializeFMUstate`.
     const SUPPORTS_FMU_STATE: bool = false;

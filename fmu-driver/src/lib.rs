@@ -18,8 +18,8 @@ use fmi_slave::{
 mod variables;
 
 pub use variables::{ACTIVE_PEDAL_TYPE, CONTROLLER_TYPE};
-use vehicle_ident::model_file_path;
 pub(crate) use vehicle_ident::SHIPPED_MODEL_FILE;
+use vehicle_ident::{calibration_model, model_file_path, CALIBRATION_FILE};
 
 /// What the fuzz targets and the corpus replays need to run the driver outside a packaged FMU: the MPC's model
 /// file where the source tree keeps it, and the value reference of `controller`.
@@ -65,6 +65,9 @@ pub struct DriverFmu {
     /// `model_file`: the MPC's prediction model; empty = the shipped one.
     model_file: String,
     resource_dir: Option<PathBuf>,
+    /// The prediction model of a calibrated copy (`resources/calibration.json`), used when `model_file` is
+    /// empty.
+    calibrated_model: Option<IdentifiedModel>,
     inputs: DriverInputs,
     driver: Driver,
     /// The MPC's prediction model the driver was built with (kept for the FMU state: the file may change).
@@ -117,7 +120,11 @@ impl DriverFmu {
             .map(|e| e.problems)
             .unwrap_or_default();
         let prediction_model = if self.settings.controller.needs_prediction_model() {
-            match self.model_path().and_then(|path| load_model(&path)) {
+            let model = match (&self.calibrated_model, self.model_file.is_empty()) {
+                (Some(calibrated), true) => Ok(calibrated.clone()),
+                _ => self.model_path().and_then(|path| load_model(&path)),
+            };
+            match model {
                 Ok(model) => Some(model),
                 Err(problem) => {
                     problems.push(problem);
@@ -200,12 +207,16 @@ impl SlaveModel for DriverFmu {
         enum_types: &[&CONTROLLER_TYPE, &ACTIVE_PEDAL_TYPE],
     };
     const TIMING: StepTiming = StepTiming::SampleInstants;
+    const START_VALUES_RESOURCE: Option<&'static str> = Some(CALIBRATION_FILE);
 
     fn variables() -> &'static [Variable<Self>] {
         variables::variables()
     }
 
     fn instantiate(context: &InstanceContext) -> Result<Self, String> {
+        // (A calibrated copy's start values are the layer's to apply, after this.)
+        let calibrated_model = calibration_model(context.resource_dir.as_deref())
+            .map_err(|e| format!("the calibrated copy's prediction model: {e}"))?;
         let settings = DriverSettings::DEFAULT;
         let driver = Driver::new(settings.clone())
             .map_err(|e| format!("the default settings are invalid: {e}"))?;
@@ -213,6 +224,7 @@ impl SlaveModel for DriverFmu {
             settings,
             model_file: String::new(),
             resource_dir: context.resource_dir.clone(),
+            calibrated_model,
             warned: false,
             inputs: DriverInputs {
                 desired_speed_mps: 0.0,

@@ -15,6 +15,7 @@ use fmi_slave::{
 };
 
 use crate::{DriverFmu, SHIPPED_MODEL_FILE};
+use vehicle_ident::CALIBRATION_FILE;
 
 /// The `Controller` enumeration's items: one per [`ControllerKind::ALL`].
 const CONTROLLER_ITEMS: [EnumItem; ControllerKind::ALL.len()] = {
@@ -233,7 +234,8 @@ fn model_file_description() -> String {
         .map(|kind| kind.name())
         .collect();
     format!(
-        "Prediction model file (JSON) for controller = {}; empty = the shipped resources/{SHIPPED_MODEL_FILE}",
+        "Prediction model file (JSON) for controller = {}; empty = the calibrated copy's model \
+         (resources/{CALIBRATION_FILE}), else the shipped resources/{SHIPPED_MODEL_FILE}",
         users.join(" or ")
     )
 }

@@ -22,6 +22,13 @@ pub struct CalibrateArgs {
     /// Output folder (written all at once at the end; default out/calibration/<model name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// The packaged driver to write a calibrated copy of, `<out>/Driver.fmu` (default: Driver.fmu in `$FMU_DIR`,
+    /// else in `<repo>/target/fmu`).
+    #[arg(long, value_name = "DRIVER.fmu")]
+    pub driver: Option<PathBuf>,
+    /// Write no calibrated Driver.fmu (the identification alone).
+    #[arg(long, conflicts_with = "driver")]
+    pub no_driver: bool,
     /// Sample time of the experiments and of the identified model [s].
     #[arg(long, default_value_t = 0.1)]
     pub sample_time: f64,
@@ -45,11 +52,21 @@ impl CalibrateArgs {
             command.push_str(&format!(" --interface {}", name(map)));
         }
         command.push_str(&format!(" --sample-time {}", self.sample_time));
+        let driver_fmu = if self.no_driver {
+            None
+        } else {
+            Some(self.driver.clone().unwrap_or_else(|| {
+                crate::scenario::ScenarioContext::discover(None)
+                    .fmu_dir
+                    .join("Driver.fmu")
+            }))
+        };
         CalibrateOptions {
             fmu: self.fmu.clone(),
             interface: self.interface.clone(),
             sample_time_s: self.sample_time,
             command,
+            driver_fmu,
         }
     }
 }
@@ -118,8 +135,13 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
                 let f = |v: &Option<f64>| v.map_or("-".into(), |f| format!("{f:.1}"));
                 println!("| {name} | {} | {} |", f(validation), f(estimation));
             }
+            let driver = if calibration.driver_fmu.is_some() {
+                ", Driver.fmu"
+            } else {
+                ""
+            };
             println!(
-                "\nwrote {} (model.json, identification.md, interface.json, pi_ff.json) in {:.1} s",
+                "\nwrote {} (model.json, identification.md, interface.json, pi_ff.json{driver}) in {:.1} s",
                 out.display(),
                 started.elapsed().as_secs_f64()
             );

@@ -83,6 +83,69 @@ pub fn model_file_path_or(
     }
 }
 
+/// The file a calibrated copy of Driver.fmu ships in its resources (`fmu-tools calibrate`): its `start_values`
+/// are the copy's defaults (the FMI layer applies them) and its `prediction_model` the model the MPC predicts
+/// with when `model_file` is empty (in place of [`SHIPPED_MODEL_FILE`]).
+pub const CALIBRATION_FILE: &str = "calibration.json";
+
+/// The `prediction_model` of the [`CALIBRATION_FILE`] in `resource_dir`, validated; `None` when there is no
+/// such file or it holds no model. The error names the file and the field.
+pub fn calibration_model(
+    resource_dir: Option<&Path>,
+) -> Result<Option<IdentifiedModel>, ModelFileError> {
+    #[derive(Deserialize)]
+    struct ModelPart {
+        prediction_model: Option<IdentifiedModel>,
+    }
+    let Some(path) = resource_dir.map(|dir| dir.join(CALIBRATION_FILE)) else {
+        return Ok(None);
+    };
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let text = read_bounded(&path)?;
+    let part: ModelPart = serde_json::from_str(&text).map_err(|e| {
+        error(
+            "prediction_model",
+            format!("resources/{CALIBRATION_FILE}: {}", json_error(&text, &e)),
+        )
+    })?;
+    match part.prediction_model {
+        Some(model) => {
+            model.validate().map_err(|e| {
+                error(
+                    "prediction_model",
+                    format!("resources/{CALIBRATION_FILE}: {e}"),
+                )
+            })?;
+            Ok(Some(model))
+        }
+        None => Ok(None),
+    }
+}
+
+/// The text of `path`, at most [`MAX_FILE_BYTES`].
+fn read_bounded(path: &Path) -> Result<String, ModelFileError> {
+    use std::io::Read;
+    let cannot_read =
+        |e: std::io::Error| error("file", format!("cannot read {}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cannot_read)?;
+    let mut text = String::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(cannot_read)?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(error(
+            "file",
+            format!(
+                "{} is larger than the {MAX_FILE_BYTES} bytes a model file may have",
+                path.display()
+            ),
+        ));
+    }
+    Ok(text)
+}
+
 /// How the gear enters the linear model.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -335,24 +398,7 @@ impl IdentifiedModel {
 
     /// Reads and validates a model file (at most [`MAX_FILE_BYTES`]); the error names the file and the field.
     pub fn load(path: &Path) -> Result<Self, ModelFileError> {
-        use std::io::Read;
-        let cannot_read =
-            |e: std::io::Error| error("file", format!("cannot read {}: {e}", path.display()));
-        let file = std::fs::File::open(path).map_err(cannot_read)?;
-        let mut text = String::new();
-        file.take(MAX_FILE_BYTES + 1)
-            .read_to_string(&mut text)
-            .map_err(cannot_read)?;
-        if text.len() as u64 > MAX_FILE_BYTES {
-            return Err(error(
-                "file",
-                format!(
-                    "{} is larger than the {MAX_FILE_BYTES} bytes a model file may have",
-                    path.display()
-                ),
-            ));
-        }
-        Self::from_json(&text)
+        Self::from_json(&read_bounded(path)?)
     }
 
     /// Parses and validates a model from its JSON text.

@@ -19,8 +19,8 @@ use std::fmt;
 
 pub use gear_selector::GearSelector;
 pub use identified::{
-    model_file_path, model_file_path_or, GearScaling, IdentifiedModel, ModelFileError,
-    CALIBRATED_MODEL_FILE, SHIPPED_MODEL_FILE,
+    calibration_model, model_file_path, model_file_path_or, GearScaling, IdentifiedModel,
+    ModelFileError, CALIBRATED_MODEL_FILE, CALIBRATION_FILE, SHIPPED_MODEL_FILE,
 };
 
 /// Why a model cannot be fitted.

@@ -61,18 +61,6 @@ pub unsafe fn instantiate<M: SlaveModel>(
                 M::INFO.model_name
             ));
         }
-        let expected_guid = crate::description::guid::<M>();
-        // SAFETY: null or NUL-terminated per the standard.
-        match unsafe { str_in(guid, "fmuGUID") } {
-            Ok(given) if given == expected_guid => {}
-            Ok(given) => {
-                return refuse(format!(
-                    "fmuGUID {given} does not match this binary's {expected_guid}: the modelDescription.xml belongs to another build of {}",
-                    M::INFO.model_name
-                ))
-            }
-            Err(message) => return refuse(message),
-        }
         let resource_dir = if resource_location.is_null() {
             None
         } else {
@@ -82,11 +70,35 @@ pub unsafe fn instantiate<M: SlaveModel>(
                 Err(message) => return refuse(message),
             }
         };
+        let binary_guid = crate::description::guid::<M>();
+        let starts = match M::START_VALUES_RESOURCE {
+            Some(file) => match ResourceStarts::read(
+                resource_dir.as_deref(),
+                file,
+                &binary_guid,
+                M::variables(),
+            ) {
+                Ok(starts) => starts,
+                Err(message) => return refuse(message),
+            },
+            None => None,
+        };
+        let expected_guid = starts
+            .as_ref()
+            .map_or(binary_guid.clone(), |s| s.guid.clone());
+        // SAFETY: null or NUL-terminated per the standard.
+        match unsafe { str_in(guid, "fmuGUID") } {
+            Ok(given) if given == expected_guid => {}
+            Ok(given) => {
+                return refuse(guid_mismatch::<M>(given, &expected_guid, starts.is_some()))
+            }
+            Err(message) => return refuse(message),
+        }
         let context = InstanceContext {
             instance_name: name,
             resource_dir,
         };
-        match Instance::<M>::new(logger, context) {
+        match Instance::<M>::new(logger, context, starts) {
             Ok(instance) => Box::into_raw(instance).cast::<std::ffi::c_void>(),
             Err(message) => {
                 // The logger moved into the failed construction; report through a fresh one.
@@ -99,6 +111,26 @@ pub unsafe fn instantiate<M: SlaveModel>(
         }
     });
     outcome.unwrap_or(std::ptr::null_mut())
+}
+
+/// Why `fmuGUID` is refused: the description belongs to another build, or to another calibrated copy (or
+/// the master gave no resources folder, where a copy's start values would be found).
+fn guid_mismatch<M: SlaveModel>(given: &str, expected: &str, from_resources: bool) -> String {
+    let name = M::INFO.model_name;
+    match (from_resources, M::START_VALUES_RESOURCE) {
+        (true, Some(file)) => format!(
+            "fmuGUID {given} does not match {expected}, the GUID of this binary with its resources/{file}: \
+             the modelDescription.xml belongs to another build or another copy of {name}"
+        ),
+        (false, Some(file)) => format!(
+            "fmuGUID {given} does not match this binary's {expected}: the modelDescription.xml belongs to \
+             another build of {name} (a copy that ships resources/{file} needs fmuResourceLocation, where the \
+             file is found)"
+        ),
+        _ => format!(
+            "fmuGUID {given} does not match this binary's {expected}: the modelDescription.xml belongs to another build of {name}"
+        ),
+    }
 }
 
 /// `fmi2FreeInstance`.

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use crate::logger::{Category, Logger};
 use crate::model::{InstanceContext, Log, SlaveModel, StepError, StepTiming};
+use crate::resource_starts::ResourceStarts;
 use crate::state::{Function, State};
 use crate::sys;
 use crate::variables::{
@@ -109,6 +110,8 @@ pub struct Instance<M: SlaveModel> {
     state: State,
     logger: Logger,
     context: InstanceContext,
+    /// Start values from the FMU's resources (a calibrated copy), applied at instantiation and reset.
+    resource_starts: Option<ResourceStarts>,
     model: M,
     /// Index into the variable table by value reference (`usize::MAX` where none).
     by_value_reference: Vec<usize>,
@@ -156,10 +159,17 @@ impl<M: SlaveModel> Instance<M> {
         }
     }
 
-    fn new(logger: Logger, context: InstanceContext) -> Result<Box<Self>, String> {
+    fn new(
+        logger: Logger,
+        context: InstanceContext,
+        resource_starts: Option<ResourceStarts>,
+    ) -> Result<Box<Self>, String> {
         let variables = M::variables();
         check_table(variables).map_err(|e| format!("the variable table is invalid: {e}"))?;
-        let model = M::instantiate(&context)?;
+        let mut model = M::instantiate(&context)?;
+        if let Some(starts) = &resource_starts {
+            starts.apply(&mut model, variables);
+        }
         let largest = variables
             .iter()
             .map(|v| v.value_reference)
@@ -174,6 +184,7 @@ impl<M: SlaveModel> Instance<M> {
             state: State::Instantiated,
             logger,
             context,
+            resource_starts,
             model,
             by_value_reference,
             clamp_warned: vec![false; variables.len()],
@@ -247,7 +258,11 @@ impl<M: SlaveModel> Instance<M> {
     }
 
     fn reset(&mut self) -> Result<(), CallError> {
-        self.model = M::instantiate(&self.context).map_err(CallError::Failed)?;
+        let mut model = M::instantiate(&self.context).map_err(CallError::Failed)?;
+        if let Some(starts) = &self.resource_starts {
+            starts.apply(&mut model, M::variables());
+        }
+        self.model = model;
         self.state = State::Instantiated;
         self.clamp_warned.iter_mut().for_each(|w| *w = false);
         self.returned_strings.clear();

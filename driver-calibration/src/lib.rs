@@ -16,6 +16,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod closed_loop;
 pub mod driveline;
 mod error;
 pub mod experiments;

@@ -7,8 +7,8 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
 use fmi_host::cosim::{
-    CosimConfig, Cosimulation, MasterOptions, Outcome, ParticipantConfig, Signal, SourceConfig,
-    SourceFeed, Supervision, TimeFunction, VariablePath,
+    CosimConfig, Cosimulation, MasterOptions, Outcome, ParticipantConfig, RunResult, Signal,
+    SourceConfig, SourceFeed, Supervision, TimeFunction, VariablePath,
 };
 use fmi_host::fmu::Fmu;
 use serde::Serialize;
@@ -26,10 +26,15 @@ const GRADE: &str = "grade";
 /// A pedal the supervisor sets and the master reads, in the vehicle's own units (an `f64` in an atomic, so that
 /// the source can be shared with the master's signal table).
 #[derive(Debug, Default)]
-struct Held(AtomicU64);
+pub(crate) struct Held(AtomicU64);
 
 impl Held {
-    fn set(&self, value: f64) {
+    /// A held value starting at `value`.
+    pub(crate) fn new(value: f64) -> Self {
+        Self(AtomicU64::new(value.to_bits()))
+    }
+
+    pub(crate) fn set(&self, value: f64) {
         self.0.store(value.to_bits(), Ordering::Relaxed);
     }
 }
@@ -104,23 +109,7 @@ impl Rig {
     /// A rig for `fmu` with `interface`, sampling every `sample_time_s`; the communication step is the
     /// model description's default step size when it divides the sample time, else the sample time.
     pub fn new(fmu: Fmu, interface: Interface, sample_time_s: f64) -> Self {
-        let default_step = fmu
-            .model_description()
-            .default_experiment
-            .as_ref()
-            .and_then(|d| d.step_size_s)
-            .filter(|s| s.is_finite() && *s > 0.0 && *s <= sample_time_s);
-        let step_s = match default_step {
-            Some(step) => {
-                let parts = (sample_time_s / step).round();
-                if parts >= 1.0 && (parts * step - sample_time_s).abs() < 1e-9 * sample_time_s {
-                    sample_time_s / parts
-                } else {
-                    sample_time_s
-                }
-            }
-            None => sample_time_s,
-        };
+        let step_s = communication_step_s(&fmu, sample_time_s);
         Self {
             fmu,
             interface,
@@ -243,23 +232,8 @@ impl Rig {
                 speed.variable
             )));
         }
-        match &result.outcome {
-            Outcome::Completed | Outcome::Ended { .. } => {}
-            Outcome::Stopped { .. } | Outcome::Failed { .. } => {
-                let messages: Vec<String> = result
-                    .messages
-                    .iter()
-                    .rev()
-                    .take(3)
-                    .map(|m| m.message.clone())
-                    .collect();
-                let logged = if messages.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (the FMU logged: {})", messages.join(" | "))
-                };
-                return Err(failed(format!("{}{logged}", result.outcome)));
-            }
+        if let Some(reason) = failure(&result) {
+            return Err(failed(reason));
         }
         let recording = &result.recording;
         let column = |index: usize| recording.column_at(index).to_vec();
@@ -302,6 +276,54 @@ impl Rig {
             engine_speed_rpm,
             phases: program.finish(rows),
         })
+    }
+}
+
+/// The vehicle's communication step for decisions every `sample_time_s`: the model description's default
+/// step size when it divides the sample time (the step the vehicle's author chose), else the sample time.
+pub fn communication_step_s(fmu: &Fmu, sample_time_s: f64) -> f64 {
+    let default_step = fmu
+        .model_description()
+        .default_experiment
+        .as_ref()
+        .and_then(|d| d.step_size_s)
+        .filter(|s| s.is_finite() && *s > 0.0 && *s <= sample_time_s);
+    match default_step {
+        Some(step) => {
+            let parts = (sample_time_s / step).round();
+            if parts >= 1.0 && (parts * step - sample_time_s).abs() < 1e-9 * sample_time_s {
+                sample_time_s / parts
+            } else {
+                sample_time_s
+            }
+        }
+        None => sample_time_s,
+    }
+}
+
+/// Why a run did not go to its end (stopped or failed), with the FMUs' last messages that the outcome does not
+/// already quote (a failed call carries what was logged during it); `None` when it completed or its supervisor
+/// ended it.
+pub(crate) fn failure(result: &RunResult) -> Option<String> {
+    match &result.outcome {
+        Outcome::Completed | Outcome::Ended { .. } => None,
+        Outcome::Stopped { .. } | Outcome::Failed { .. } => {
+            let outcome = result.outcome.to_string();
+            let messages: Vec<&str> = result
+                .messages
+                .iter()
+                .rev()
+                .take(3)
+                .map(|m| m.message.as_str())
+                .filter(|m| !outcome.contains(m))
+                .collect();
+            let logged = if messages.is_empty() {
+                String::new()
+            } else {
+                format!(" (the FMU logged: {})", messages.join(" | "))
+            };
+            Some(format!("{outcome}{logged}"))
+        }
     }
 }
 

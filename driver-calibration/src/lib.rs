@@ -17,6 +17,7 @@
 #![forbid(unsafe_code)]
 
 pub mod calibrated_driver;
+pub mod closed_loop;
 pub mod driveline;
 mod error;
 pub mod experiments;

@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import distributed
 import pytest
 
 from conftest import REPO_ROOT, fmu_path
@@ -37,7 +38,6 @@ def read_table(path: Path) -> list[dict]:
 @pytest.fixture(scope="module")
 def tables(tmp_path_factory) -> tuple[Path, Path]:
     """The example sweep's table run locally and on a two-worker LocalCluster."""
-    distributed = pytest.importorskip("distributed")
     folder = tmp_path_factory.mktemp("sweep")
     local = run_sweep(EXAMPLE, folder / "local.csv", "--jobs", "2")
     assert local.returncode == 0, local.stderr

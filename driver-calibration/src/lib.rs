@@ -22,6 +22,7 @@ pub mod driveline;
 mod error;
 pub mod experiments;
 pub mod figures;
+pub mod holdout;
 pub mod interface;
 pub mod model;
 pub mod output;
@@ -52,7 +53,7 @@ use rig::Rig;
 const GRAVITY_MPS2: f64 = 9.81;
 
 /// What `fmu-tools calibrate` is asked to do.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone)]
 pub struct CalibrateOptions {
     /// The vehicle FMU.
     pub fmu: PathBuf,
@@ -64,6 +65,9 @@ pub struct CalibrateOptions {
     pub command: String,
     /// The packaged driver to write a calibrated copy of (`Driver.fmu` in the output); `None`: no copy.
     pub driver_fmu: Option<PathBuf>,
+    /// Cycles no step of the calibration uses, on which the copy is compared with the shipped driver
+    /// (`report.md`); empty: no comparison.
+    pub holdout: Vec<closed_loop::CycleSpan>,
 }
 
 impl CalibrateOptions {
@@ -75,6 +79,7 @@ impl CalibrateOptions {
             sample_time_s: 0.1,
             command: "fmu-tools calibrate".into(),
             driver_fmu: None,
+            holdout: Vec::new(),
         }
     }
 }
@@ -126,8 +131,10 @@ pub struct Calibration {
     pub comparison: Vec<(String, Option<f64>, Option<f64>)>,
     /// Wall time per stage \[s\].
     pub timings: Vec<(String, f64)>,
-    /// The packaged driver the output's calibrated `Driver.fmu` is a copy of.
-    pub driver_fmu: Option<PathBuf>,
+    /// The calibrated copy of the packaged driver (`Driver.fmu` in the output).
+    pub calibrated_driver: Option<calibrated_driver::CalibratedDriver>,
+    /// The copy against the shipped driver on the held-out cycles.
+    pub before_after: Option<holdout::BeforeAfter>,
 }
 
 /// `interface.json`: what is connected and how the calibration reads the vehicle.
@@ -280,7 +287,7 @@ pub fn calibrate(
     })?;
     lap("identification", &mut timings);
 
-    Ok(Calibration {
+    let mut calibration = Calibration {
         command: options.command.clone(),
         fmu_file: options.fmu.file_name().map_or_else(
             || options.fmu.display().to_string(),
@@ -298,8 +305,29 @@ pub fn calibrate(
         fits,
         comparison,
         timings,
-        driver_fmu: options.driver_fmu.clone(),
-    })
+        calibrated_driver: None,
+        before_after: None,
+    };
+    if let Some(driver) = &options.driver_fmu {
+        let copy = calibrated_driver::calibrated_driver(driver, &calibration.driver_calibration())?;
+        if !options.holdout.is_empty() {
+            progress(Progress::Stage {
+                name: "held-out cycles",
+                steps: 1,
+            });
+            calibration.before_after = Some(holdout::before_after(
+                driver,
+                &copy.fmu,
+                &options.fmu,
+                &calibration.interface,
+                &options.holdout,
+            )?);
+            progress(Progress::Step("shipped and calibrated driver"));
+            lap("held-out cycles", &mut calibration.timings);
+        }
+        calibration.calibrated_driver = Some(copy);
+    }
+    Ok(calibration)
 }
 
 impl Calibration {
@@ -332,12 +360,12 @@ impl Calibration {
             OutputFile::text("pi_ff.json", json(&self.figures)?),
         ];
         files.extend(report::identification(self)?);
-        if let Some(driver) = &self.driver_fmu {
-            let copy = calibrated_driver::calibrated_driver(driver, &self.driver_calibration())?;
+        if let Some(copy) = &self.calibrated_driver {
             files.push(OutputFile {
                 path: "Driver.fmu".into(),
-                bytes: copy.fmu,
+                bytes: copy.fmu.clone(),
             });
+            files.push(OutputFile::text("report.md", report::calibration(self)));
         }
         Ok(files)
     }

@@ -575,3 +575,68 @@ fn model_section(
     }
     Ok(())
 }
+
+/// `report.md`: what the calibrated `Driver.fmu` holds and how it drives the vehicle against the shipped one
+/// on the held-out cycles; the identification's own report is `identification.md`.
+pub fn calibration(calibration: &Calibration) -> String {
+    let mut text = format!(
+        "# Calibration of Driver.fmu to {}\n\n`{}`\n\n",
+        calibration.interface.model_name, calibration.command
+    );
+    let _ = writeln!(
+        text,
+        "The vehicle's identification (experiments, driveline, fits on validation experiments): \
+         [identification.md](identification.md).\n"
+    );
+    let file = calibration.driver_calibration();
+    text.push_str(
+        "## The calibrated Driver.fmu\n\n`Driver.fmu` here is a copy of the packaged driver whose \
+         `resources/calibration.json` the binary applies as its defaults; its modelDescription.xml carries \
+         the same start values and a GUID of its own. A master sets parameters on top as usual.\n\n\
+         | parameter | calibrated default |\n|---|---:|\n",
+    );
+    let written = calibration
+        .calibrated_driver
+        .as_ref()
+        .and_then(|copy| serde_json::from_str::<serde_json::Value>(&copy.calibration_json).ok());
+    let values = written
+        .as_ref()
+        .and_then(|v| v.get("start_values"))
+        .and_then(|v| v.as_object())
+        .cloned()
+        .unwrap_or_else(|| file.start_values.clone().into_iter().collect());
+    for (name, value) in &values {
+        let _ = writeln!(text, "| `{name}` | {value} |");
+    }
+    let notes = written
+        .as_ref()
+        .and_then(|v| v.get("notes"))
+        .and_then(|v| v.as_array())
+        .cloned()
+        .unwrap_or_default();
+    for note in notes.iter().filter_map(|n| n.as_str()) {
+        let _ = writeln!(text, "\n- {note}");
+    }
+    text.push_str(
+        "\nThe MPC predicts with the identified model (`model.json`, also inside calibration.json). The \
+         controllers' gains are still the shipped ones (tuned on the reference truck): auto-tuning is not part \
+         of this calibration yet.\n",
+    );
+    if let Some(table) = &calibration.before_after {
+        text.push_str(
+            "\n## Held-out cycles: shipped -> calibrated\n\nEach controller drives the vehicle through its \
+             interface map with the shipped Driver.fmu, then with the calibrated copy; no step of the \
+             calibration used these cycles. Bold: the calibrated copy has the lower RMSSE.\n\n",
+        );
+        text.push_str(&table.markdown());
+        let missed = table.not_improved();
+        if !missed.is_empty() {
+            let _ = writeln!(
+                text,
+                "\nNot improved by the calibration: {}.",
+                missed.join("; ")
+            );
+        }
+    }
+    text
+}

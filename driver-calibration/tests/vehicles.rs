@@ -31,10 +31,9 @@ fn packaged(name: &str) -> PathBuf {
 
 fn options(fmu: &str, map: Option<&Path>, command: &str) -> CalibrateOptions {
     CalibrateOptions {
-        fmu: packaged(fmu),
         interface: map.map(Path::to_path_buf),
-        sample_time_s: 0.1,
         command: command.into(),
+        ..CalibrateOptions::new(packaged(fmu))
     }
 }
 

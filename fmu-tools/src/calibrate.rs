@@ -6,7 +6,16 @@ use std::process::ExitCode;
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
+use std::sync::Arc;
+
+use drive_metrics::cycle::DriveCycle;
+use driver_calibration::closed_loop::CycleSpan;
 use driver_calibration::{calibrate, CalibrateOptions, CalibrationError, Progress};
+
+use crate::scenario::ScenarioContext;
+
+/// The held-out cycles in tools/cycles when none is given: a transient truck cycle and an urban one.
+const DEFAULT_HOLDOUT: [&str; 2] = ["arb_transient.csv", "udds.csv"];
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// `fmu-tools calibrate` arguments.
@@ -29,6 +38,13 @@ pub struct CalibrateArgs {
     /// Write no calibrated Driver.fmu (the identification alone).
     #[arg(long, conflicts_with = "driver")]
     pub no_driver: bool,
+    /// A held-out drive cycle (CSV `time_s,speed_mps,grade`) on which the calibrated driver is compared with
+    /// the shipped one in `report.md` (repeatable; default: the ARB transient and UDDS of tools/cycles).
+    #[arg(long, value_name = "CYCLE.csv")]
+    pub holdout: Vec<PathBuf>,
+    /// Drive only the first S seconds of each held-out cycle.
+    #[arg(long, value_name = "S")]
+    pub holdout_seconds: Option<f64>,
     /// Sample time of the experiments and of the identified model [s].
     #[arg(long, default_value_t = 0.1)]
     pub sample_time: f64,
@@ -38,6 +54,41 @@ pub struct CalibrateArgs {
 }
 
 impl CalibrateArgs {
+    /// The held-out cycles: as given, else those of tools/cycles that are there.
+    fn holdout_spans(&self) -> Result<Vec<CycleSpan>, String> {
+        let paths: Vec<PathBuf> = if self.holdout.is_empty() {
+            let cycles = ScenarioContext::discover(None)
+                .repo_root
+                .join("tools/cycles");
+            DEFAULT_HOLDOUT
+                .iter()
+                .map(|name| cycles.join(name))
+                .filter(|path| path.is_file())
+                .collect()
+        } else {
+            self.holdout.clone()
+        };
+        if let Some(seconds) = self.holdout_seconds {
+            if !(seconds.is_finite() && seconds > 0.0) {
+                return Err(format!(
+                    "--holdout-seconds {seconds} must be a positive number of seconds"
+                ));
+            }
+        }
+        paths
+            .iter()
+            .map(|path| {
+                let cycle = Arc::new(DriveCycle::read_csv(path).map_err(|e| e.to_string())?);
+                Ok(match self.holdout_seconds {
+                    Some(seconds) => {
+                        CycleSpan::first(Arc::clone(&cycle), seconds.min(cycle.end_s()))
+                    }
+                    None => CycleSpan::whole(cycle),
+                })
+            })
+            .collect()
+    }
+
     /// The options, with the command line recorded in the model file (file names only, so the same
     /// calibration records the same command wherever it runs).
     pub fn options(&self) -> CalibrateOptions {
@@ -55,11 +106,11 @@ impl CalibrateArgs {
         let driver_fmu = if self.no_driver {
             None
         } else {
-            Some(self.driver.clone().unwrap_or_else(|| {
-                crate::scenario::ScenarioContext::discover(None)
-                    .fmu_dir
-                    .join("Driver.fmu")
-            }))
+            Some(
+                self.driver
+                    .clone()
+                    .unwrap_or_else(|| ScenarioContext::discover(None).fmu_dir.join("Driver.fmu")),
+            )
         };
         CalibrateOptions {
             fmu: self.fmu.clone(),
@@ -67,6 +118,7 @@ impl CalibrateArgs {
             sample_time_s: self.sample_time,
             command,
             driver_fmu,
+            holdout: Vec::new(),
         }
     }
 }
@@ -105,7 +157,18 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
             bar.println(format!("{name}: {seconds:.1} s"));
         }
     };
-    let options = args.options();
+    let mut options = args.options();
+    if options.driver_fmu.is_some() {
+        match args.holdout_spans() {
+            Ok(spans) => options.holdout = spans,
+            Err(message) => {
+                bar.finish_and_clear();
+                eprintln!("error: the held-out cycles: {message}");
+                eprintln!("nothing was written");
+                return ExitCode::from(1);
+            }
+        }
+    }
     let result = calibrate(&options, &progress).and_then(|calibration| {
         let out = args.out.clone().unwrap_or_else(|| {
             PathBuf::from("out/calibration").join(&calibration.interface.model_name)
@@ -135,8 +198,14 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
                 let f = |v: &Option<f64>| v.map_or("-".into(), |f| format!("{f:.1}"));
                 println!("| {name} | {} | {} |", f(validation), f(estimation));
             }
-            let driver = if calibration.driver_fmu.is_some() {
-                ", Driver.fmu"
+            if let Some(table) = &calibration.before_after {
+                println!(
+                    "\nHeld-out cycles, shipped -> calibrated Driver.fmu:\n{}",
+                    table.markdown()
+                );
+            }
+            let driver = if calibration.calibrated_driver.is_some() {
+                ", Driver.fmu, report.md"
             } else {
                 ""
             };

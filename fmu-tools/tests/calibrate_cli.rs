@@ -43,8 +43,11 @@ fn the_van_calibrates_into_a_folder_with_the_model_the_report_and_the_figures() 
         "tools/vehicles/deliveryvan.toml",
         "--out",
         path(&out),
+        // (The calibrated driver and its comparison are tests/calibrated_driver.rs's.)
+        "--no-driver",
     ]);
     assert!(output.status.success(), "{}", text(&output));
+    assert!(!out.join("Driver.fmu").exists(), "--no-driver wrote one");
     for file in [
         "model.json",
         "identification.md",

@@ -21,6 +21,14 @@ fn calibrated_van(out: &Path) -> PathBuf {
         .arg("calibrate")
         .arg(fmu_dir().join("test-vehicles/DeliveryVan.fmu"))
         .args(["--interface", "tools/vehicles/deliveryvan.toml", "--quiet"])
+        // One short held-out span: the comparison's figures are judged in docs/calibration.md, here only that
+        // it runs both drivers and reports them.
+        .args([
+            "--holdout",
+            "tools/cycles/udds.csv",
+            "--holdout-seconds",
+            "40",
+        ])
         .arg("--driver")
         .arg(&driver)
         .arg("--out")
@@ -167,10 +175,9 @@ fn a_copy_whose_calibration_was_changed_afterwards_is_refused_by_name() {
     let fmu = FmuArchive::open(&tampered)
         .and_then(FmuArchive::load)
         .expect("still an FMU");
-    let error = fmu
-        .instantiate("tampered", false, false)
-        .err()
-        .expect("refused");
+    let Err(error) = fmu.instantiate("tampered", false, false) else {
+        panic!("the tampered copy was instantiated");
+    };
     let message = error.to_string();
     assert!(
         message.contains("another build or another copy of Driver"),

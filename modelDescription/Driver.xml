@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-driver/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-driver -->
-<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{5a7e807a-730f-19d9-97f2-c60ac55d38b8}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{ac0739bb-19a2-839d-38fd-f322d1959ebe}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Driver" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -306,7 +306,7 @@
       <Real unit="m/s2" min="0.5" max="15" start="5"/>
     </ScalarVariable>
     <!-- 55 -->
-    <ScalarVariable name="model_file" valueReference="137" description="Prediction model file (JSON) for controller = mpc; empty = the calibrated copy's model (resources/calibration.json), else the shipped resources/simplified_model.json" causality="parameter" variability="fixed">
+    <ScalarVariable name="model_file" valueReference="137" description="Model file (JSON) for controller = mpc; empty = that of resources/calibration.json, else resources/simplified_model.json" causality="parameter" variability="fixed">
       <String start=""/>
     </ScalarVariable>
     <!-- 56 -->

@@ -5,7 +5,7 @@
 use std::path::Path;
 
 use fmi_host::cosim::ParameterValue;
-use fmi_host::fmu::FmuArchive;
+use fmi_host::fmu::{Fmu, FmuArchive};
 
 use crate::closed_loop::{drive_table, ClosedLoop, CycleSpan, DriverSetup, TableRow};
 use crate::interface::Interface;
@@ -40,14 +40,6 @@ pub fn before_after(
     interface: &Interface,
     spans: &[CycleSpan],
 ) -> Result<BeforeAfter, CalibrationError> {
-    let folder = tempfile::tempdir().map_err(|e| {
-        CalibrationError::Output(format!(
-            "cannot make a folder for the calibrated driver: {e}"
-        ))
-    })?;
-    let copy = folder.path().join("Driver.fmu");
-    std::fs::write(&copy, calibrated_fmu)
-        .map_err(|e| CalibrationError::Output(format!("cannot write {}: {e}", copy.display())))?;
     let load = |path: &Path| {
         FmuArchive::open(path)
             .and_then(FmuArchive::load)
@@ -55,17 +47,33 @@ pub fn before_after(
     };
     let setups = compared_controllers();
     let mut tables = Vec::with_capacity(2);
-    for (driver, name) in [
-        (shipped, "Driver.fmu as shipped"),
-        (copy.as_path(), "calibrated Driver.fmu"),
-    ] {
-        let closed_loop =
-            ClosedLoop::new(load(driver)?, name, load(vehicle_fmu)?, interface.clone());
+    let drivers = [
+        (load(shipped)?, "Driver.fmu as shipped"),
+        (loaded_copy(calibrated_fmu)?, "calibrated Driver.fmu"),
+    ];
+    for (driver, name) in drivers {
+        let closed_loop = ClosedLoop::new(driver, name, load(vehicle_fmu)?, interface.clone());
         tables.push(drive_table(&closed_loop, &setups, spans)?);
     }
     let after = tables.pop().unwrap_or_default();
     let before = tables.pop().unwrap_or_default();
     Ok(BeforeAfter { before, after })
+}
+
+/// A driver FMU given as its bytes, loaded (the archive is extracted into a folder of its own, so the file
+/// written here is gone once loaded).
+pub fn loaded_copy(fmu: &[u8]) -> Result<Fmu, CalibrationError> {
+    let folder = tempfile::tempdir().map_err(|e| {
+        CalibrationError::Output(format!(
+            "cannot make a folder for the calibrated driver: {e}"
+        ))
+    })?;
+    let path = folder.path().join("Driver.fmu");
+    std::fs::write(&path, fmu)
+        .map_err(|e| CalibrationError::Output(format!("cannot write {}: {e}", path.display())))?;
+    FmuArchive::open(&path)
+        .and_then(FmuArchive::load)
+        .map_err(|e| CalibrationError::Fmu(format!("the calibrated Driver.fmu: {e}")))
 }
 
 impl BeforeAfter {

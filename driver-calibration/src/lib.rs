@@ -31,6 +31,7 @@ mod report;
 pub mod rig;
 pub mod stats;
 pub mod structured;
+pub mod tuning;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -68,6 +69,8 @@ pub struct CalibrateOptions {
     /// Cycles no step of the calibration uses, on which the copy is compared with the shipped driver
     /// (`report.md`); empty: no comparison.
     pub holdout: Vec<closed_loop::CycleSpan>,
+    /// How the controllers are tuned on the calibration cycles; `None`: they keep the shipped gains.
+    pub tuning: Option<tuning::TuningOptions>,
 }
 
 impl CalibrateOptions {
@@ -80,6 +83,7 @@ impl CalibrateOptions {
             command: "fmu-tools calibrate".into(),
             driver_fmu: None,
             holdout: Vec::new(),
+            tuning: None,
         }
     }
 }
@@ -135,6 +139,8 @@ pub struct Calibration {
     pub calibrated_driver: Option<calibrated_driver::CalibratedDriver>,
     /// The copy against the shipped driver on the held-out cycles.
     pub before_after: Option<holdout::BeforeAfter>,
+    /// Each controller's tuning (empty when not tuned).
+    pub tuned: Vec<tuning::Tuned>,
 }
 
 /// `interface.json`: what is connected and how the calibration reads the vehicle.
@@ -307,9 +313,37 @@ pub fn calibrate(
         timings,
         calibrated_driver: None,
         before_after: None,
+        tuned: Vec::new(),
     };
     if let Some(driver) = &options.driver_fmu {
-        let copy = calibrated_driver::calibrated_driver(driver, &calibration.driver_calibration())?;
+        let mut copy =
+            calibrated_driver::calibrated_driver(driver, &calibration.driver_calibration())?;
+        if let Some(tuning) = &options.tuning {
+            let tunables = tuning::tunables();
+            progress(Progress::Stage {
+                name: "tuning",
+                steps: tunables
+                    .iter()
+                    .map(|t| tuning::evaluations(t, tuning.iterations) as usize)
+                    .sum(),
+            });
+            let closed_loop = closed_loop::ClosedLoop::new(
+                holdout::loaded_copy(&copy.fmu)?,
+                "calibrated Driver.fmu",
+                FmuArchive::open(&options.fmu)
+                    .and_then(FmuArchive::load)
+                    .map_err(|e| CalibrationError::Fmu(e.to_string()))?,
+                calibration.interface.clone(),
+            );
+            calibration.tuned = tuning::tune(&closed_loop, &tunables, tuning, &|| {
+                progress(Progress::Step("evaluation"))
+            })?;
+            copy = calibrated_driver::calibrated_driver(driver, &calibration.driver_calibration())?;
+            lap(
+                &format!("tuning ({} controllers in parallel)", tunables.len()),
+                &mut calibration.timings,
+            );
+        }
         if !options.holdout.is_empty() {
             progress(Progress::Stage {
                 name: "held-out cycles",
@@ -365,7 +399,7 @@ impl Calibration {
                 path: "Driver.fmu".into(),
                 bytes: copy.fmu.clone(),
             });
-            files.push(OutputFile::text("report.md", report::calibration(self)));
+            files.extend(report::calibration(self)?);
         }
         Ok(files)
     }
@@ -390,6 +424,11 @@ impl Calibration {
             "mpc_shift_forecast".into(),
             self.interface.gear.is_some().into(),
         );
+        for tuned in &self.tuned {
+            for (name, value) in &tuned.values {
+                start_values.insert(name.clone(), (*value).into());
+            }
+        }
         calibrated_driver::CalibrationFile {
             description: format!(
                 "The defaults of this Driver.fmu, calibrated by fmu-tools calibrate to {}",

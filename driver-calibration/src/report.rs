@@ -160,6 +160,17 @@ fn plot_over_speed(
     y_desc: &str,
     series: &[(String, Vec<(f64, f64)>)],
 ) -> PlotResult {
+    plot_lines(path, title, "speed [km/h]", y_desc, series)
+}
+
+/// Points and lines per series: (series label, points).
+fn plot_lines(
+    path: &Path,
+    title: &str,
+    x_desc: &str,
+    y_desc: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> PlotResult {
     let text = plot_font();
     let x_top = series
         .iter()
@@ -191,7 +202,7 @@ fn plot_over_speed(
         .build_cartesian_2d(0.0..x_top, y_bottom..y_top)?;
     let mut mesh = chart.configure_mesh();
     if text {
-        mesh.x_desc("speed [km/h]").y_desc(y_desc);
+        mesh.x_desc(x_desc).y_desc(y_desc);
     } else {
         mesh.disable_x_mesh()
             .disable_y_mesh()
@@ -576,9 +587,87 @@ fn model_section(
     Ok(())
 }
 
-/// `report.md`: what the calibrated `Driver.fmu` holds and how it drives the vehicle against the shipped one
-/// on the held-out cycles; the identification's own report is `identification.md`.
-pub fn calibration(calibration: &Calibration) -> String {
+/// `report.md` and its tuning plot: what the calibrated `Driver.fmu` holds, how the controllers were tuned and
+/// how the copy drives the vehicle against the shipped one on the held-out cycles; the identification's own
+/// report is `identification.md`.
+pub fn calibration(calibration: &Calibration) -> Result<Vec<OutputFile>, CalibrationError> {
+    let mut files = Vec::new();
+    let mut text = calibration_text(calibration);
+    if !calibration.tuned.is_empty() {
+        let scratch = tempfile::tempdir().map_err(|e| {
+            CalibrationError::Output(format!("cannot create a folder for the plots: {e}"))
+        })?;
+        tuning_section(&mut text, calibration);
+        let series: Vec<(String, Vec<(f64, f64)>)> = calibration
+            .tuned
+            .iter()
+            .map(|t| {
+                let points = t
+                    .history
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, v)| **v < f64::MAX)
+                    .map(|(i, v)| ((i + 1) as f64, *v))
+                    .collect();
+                (t.controller.clone(), points)
+            })
+            .collect();
+        files.push(plot_file(scratch.path(), "tuning.png", |path| {
+            plot_lines(
+                path,
+                "Tuning: best objective so far (mean over the calibration cycles)",
+                "evaluation",
+                "objective [km/h equivalent]",
+                &series,
+            )
+        })?);
+        text.push_str("\n![tuning convergence](plots/tuning.png)\n");
+    }
+    held_out_section(&mut text, calibration);
+    files.push(OutputFile::text("report.md", text));
+    Ok(files)
+}
+
+/// The controllers' tuning: the knobs, shipped and tuned, and the objective.
+fn tuning_section(text: &mut String, calibration: &Calibration) {
+    let _ = writeln!(
+        text,
+        "\n## Tuning on the calibration cycles\n\nEach controller's knobs were searched by Nelder-Mead \
+         (argmin) from the shipped values, on the calibration cycles (none of them held out below), all \
+         controllers in parallel. The objective is the mean over the cycles of RMSSE [km/h] + 0.05 per % \
+         of |IWR| beyond 2 % + 0.003 per pedal reversal per km beyond 60 + 0.02 per accelerator reversal in \
+         the worst 10 s beyond 4 + 0.05 per band violation (`tuning::ObjectiveWeights`).\n\n\
+         | controller | parameter | shipped | tuned | objective shipped -> tuned | evaluations |\n\
+         |---|---|---:|---:|---|---:|"
+    );
+    for tuned in &calibration.tuned {
+        for (i, ((name, value), (_, start))) in
+            tuned.values.iter().zip(&tuned.start_values).enumerate()
+        {
+            let objective = if i == 0 {
+                format!("{:.3} -> {:.3}", tuned.start_objective, tuned.objective)
+            } else {
+                String::new()
+            };
+            let evaluations = if i == 0 {
+                tuned.history.len().to_string()
+            } else {
+                String::new()
+            };
+            let _ = writeln!(
+                text,
+                "| {} | `{name}` | {start:.4} | {value:.4} | {objective} | {evaluations} |",
+                if i == 0 {
+                    tuned.controller.as_str()
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+}
+
+fn calibration_text(calibration: &Calibration) -> String {
     let mut text = format!(
         "# Calibration of Driver.fmu to {}\n\n`{}`\n\n",
         calibration.interface.model_name, calibration.command
@@ -618,10 +707,13 @@ pub fn calibration(calibration: &Calibration) -> String {
         let _ = writeln!(text, "\n- {note}");
     }
     text.push_str(
-        "\nThe MPC predicts with the identified model (`model.json`, also inside calibration.json). The \
-         controllers' gains are still the shipped ones (tuned on the reference truck): auto-tuning is not part \
-         of this calibration yet.\n",
+        "\nThe MPC predicts with the identified model (`model.json`, also inside calibration.json).\n",
     );
+    text
+}
+
+/// The held-out cycles' table, shipped against calibrated.
+fn held_out_section(text: &mut String, calibration: &Calibration) {
     if let Some(table) = &calibration.before_after {
         text.push_str(
             "\n## Held-out cycles: shipped -> calibrated\n\nEach controller drives the vehicle through its \
@@ -638,5 +730,4 @@ pub fn calibration(calibration: &Calibration) -> String {
             );
         }
     }
-    text
 }

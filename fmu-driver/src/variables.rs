@@ -234,8 +234,8 @@ fn model_file_description() -> String {
         .map(|kind| kind.name())
         .collect();
     format!(
-        "Prediction model file (JSON) for controller = {}; empty = the calibrated copy's model \
-         (resources/{CALIBRATION_FILE}), else the shipped resources/{SHIPPED_MODEL_FILE}",
+        "Model file (JSON) for controller = {}; empty = that of resources/{CALIBRATION_FILE}, else \
+         resources/{SHIPPED_MODEL_FILE}",
         users.join(" or ")
     )
 }

@@ -10,12 +10,47 @@ use std::sync::Arc;
 
 use drive_metrics::cycle::DriveCycle;
 use driver_calibration::closed_loop::CycleSpan;
+use driver_calibration::tuning::{ObjectiveWeights, TuningOptions};
 use driver_calibration::{calibrate, CalibrateOptions, CalibrationError, Progress};
 
 use crate::scenario::ScenarioContext;
 
 /// The held-out cycles in tools/cycles when none is given: a transient truck cycle and an urban one.
 const DEFAULT_HOLDOUT: [&str; 2] = ["arb_transient.csv", "udds.csv"];
+/// The calibration cycles in tools/cycles when none is given: a light-duty transient and a highway cycle.
+const DEFAULT_TUNING: [&str; 2] = ["wltc_class3b.csv", "hwfet.csv"];
+
+/// The cycles given, else those of `defaults` in tools/cycles that are there.
+fn cycle_paths(given: &[PathBuf], defaults: &[&str]) -> Vec<PathBuf> {
+    if given.is_empty() {
+        let cycles = ScenarioContext::discover(None)
+            .repo_root
+            .join("tools/cycles");
+        defaults
+            .iter()
+            .map(|name| cycles.join(name))
+            .filter(|path| path.is_file())
+            .collect()
+    } else {
+        given.to_vec()
+    }
+}
+
+/// The spans of the cycles at `paths`, each at most `seconds` long when given.
+fn spans(paths: &[PathBuf], seconds: Option<f64>) -> Result<Vec<CycleSpan>, String> {
+    paths
+        .iter()
+        .map(|path| {
+            let cycle = Arc::new(
+                DriveCycle::read_csv(path).map_err(|e| format!("{}: {e}", path.display()))?,
+            );
+            Ok(match seconds {
+                Some(seconds) => CycleSpan::first(Arc::clone(&cycle), seconds.min(cycle.end_s())),
+                None => CycleSpan::whole(cycle),
+            })
+        })
+        .collect()
+}
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// `fmu-tools calibrate` arguments.
@@ -45,6 +80,19 @@ pub struct CalibrateArgs {
     /// Drive only the first S seconds of each held-out cycle.
     #[arg(long, value_name = "S")]
     pub holdout_seconds: Option<f64>,
+    /// A calibration cycle the controllers are tuned on (repeatable; default: WLTC class 3b and HWFET of
+    /// tools/cycles). Never one of the held-out cycles.
+    #[arg(long, value_name = "CYCLE.csv")]
+    pub tune_cycle: Vec<PathBuf>,
+    /// Drive the first S seconds of each calibration cycle in each tuning evaluation.
+    #[arg(long, value_name = "S", default_value_t = 600.0)]
+    pub tune_seconds: f64,
+    /// Nelder-Mead iterations per controller.
+    #[arg(long, value_name = "N", default_value_t = 30)]
+    pub tune_iterations: u64,
+    /// Keep the shipped controller gains (the calibrated driver gets the vehicle figures and model only).
+    #[arg(long)]
+    pub no_tuning: bool,
     /// Sample time of the experiments and of the identified model [s].
     #[arg(long, default_value_t = 0.1)]
     pub sample_time: f64,
@@ -54,39 +102,51 @@ pub struct CalibrateArgs {
 }
 
 impl CalibrateArgs {
-    /// The held-out cycles: as given, else those of tools/cycles that are there.
-    fn holdout_spans(&self) -> Result<Vec<CycleSpan>, String> {
-        let paths: Vec<PathBuf> = if self.holdout.is_empty() {
-            let cycles = ScenarioContext::discover(None)
-                .repo_root
-                .join("tools/cycles");
-            DEFAULT_HOLDOUT
-                .iter()
-                .map(|name| cycles.join(name))
-                .filter(|path| path.is_file())
-                .collect()
-        } else {
-            self.holdout.clone()
-        };
-        if let Some(seconds) = self.holdout_seconds {
+    /// The held-out cycles and the tuning: as given, else the defaults of tools/cycles that are there; a
+    /// cycle both held out and tuned on is refused.
+    fn cycles(&self) -> Result<(Vec<CycleSpan>, Option<TuningOptions>), String> {
+        for (option, seconds) in [
+            ("--holdout-seconds", self.holdout_seconds.unwrap_or(1.0)),
+            ("--tune-seconds", self.tune_seconds),
+        ] {
             if !(seconds.is_finite() && seconds > 0.0) {
                 return Err(format!(
-                    "--holdout-seconds {seconds} must be a positive number of seconds"
+                    "{option} {seconds} must be a positive number of seconds"
                 ));
             }
         }
-        paths
-            .iter()
-            .map(|path| {
-                let cycle = Arc::new(DriveCycle::read_csv(path).map_err(|e| e.to_string())?);
-                Ok(match self.holdout_seconds {
-                    Some(seconds) => {
-                        CycleSpan::first(Arc::clone(&cycle), seconds.min(cycle.end_s()))
-                    }
-                    None => CycleSpan::whole(cycle),
-                })
-            })
-            .collect()
+        let holdout = cycle_paths(&self.holdout, &DEFAULT_HOLDOUT);
+        let holdout_spans = spans(&holdout, self.holdout_seconds)?;
+        if self.no_tuning {
+            return Ok((holdout_spans, None));
+        }
+        let tuning = cycle_paths(&self.tune_cycle, &DEFAULT_TUNING);
+        let tuning_spans = spans(&tuning, Some(self.tune_seconds))?;
+        for span in &tuning_spans {
+            if holdout_spans
+                .iter()
+                .any(|h| h.cycle.name == span.cycle.name)
+            {
+                return Err(format!(
+                    "{} is both a held-out cycle and a calibration cycle: the comparison must be on cycles \
+                     the tuning never drove",
+                    span.cycle.name
+                ));
+            }
+        }
+        if tuning_spans.is_empty() {
+            return Err(
+                "no calibration cycle to tune on (give --tune-cycle, or --no-tuning)".into(),
+            );
+        }
+        Ok((
+            holdout_spans,
+            Some(TuningOptions {
+                spans: tuning_spans,
+                iterations: self.tune_iterations,
+                weights: ObjectiveWeights::default(),
+            }),
+        ))
     }
 
     /// The options, with the command line recorded in the model file (file names only, so the same
@@ -119,6 +179,7 @@ impl CalibrateArgs {
             command,
             driver_fmu,
             holdout: Vec::new(),
+            tuning: None,
         }
     }
 }
@@ -159,11 +220,14 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
     };
     let mut options = args.options();
     if options.driver_fmu.is_some() {
-        match args.holdout_spans() {
-            Ok(spans) => options.holdout = spans,
+        match args.cycles() {
+            Ok((holdout, tuning)) => {
+                options.holdout = holdout;
+                options.tuning = tuning;
+            }
             Err(message) => {
                 bar.finish_and_clear();
-                eprintln!("error: the held-out cycles: {message}");
+                eprintln!("error: the held-out and calibration cycles: {message}");
                 eprintln!("nothing was written");
                 return ExitCode::from(1);
             }
@@ -197,6 +261,23 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
             for (name, validation, estimation) in &calibration.comparison {
                 let f = |v: &Option<f64>| v.map_or("-".into(), |f| format!("{f:.1}"));
                 println!("| {name} | {} | {} |", f(validation), f(estimation));
+            }
+            if !calibration.tuned.is_empty() {
+                println!("\n| tuned | objective shipped -> tuned | values |\n|---|---|---|");
+            }
+            for tuned in &calibration.tuned {
+                let values: Vec<String> = tuned
+                    .values
+                    .iter()
+                    .map(|(name, value)| format!("{name} = {value:.4}"))
+                    .collect();
+                println!(
+                    "| {} | {:.3} -> {:.3} | {} |",
+                    tuned.controller,
+                    tuned.start_objective,
+                    tuned.objective,
+                    values.join(", ")
+                );
             }
             if let Some(table) = &calibration.before_after {
                 println!(

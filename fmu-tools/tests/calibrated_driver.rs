@@ -13,8 +13,13 @@ use cosim_support::{fmu_dir, packaged, repo_root};
 use fmi_host::fmu::FmuArchive;
 use fmi_host::model_description::VariableKind;
 
-/// Calibrates the van (other names, km/h, 0-1 pedals) into `out` and gives the calibrated driver's path.
+/// Calibrates the van (other names, km/h, 0-1 pedals) into `out`, with a short tuning, and gives the
+/// calibrated driver's path.
 fn calibrated_van(out: &Path) -> PathBuf {
+    calibrated_van_with(out, &["--tune-seconds", "15", "--tune-iterations", "1"])
+}
+
+fn calibrated_van_with(out: &Path, tuning: &[&str]) -> PathBuf {
     packaged("Vehicle");
     let driver = packaged("Driver");
     let output = Command::new(env!("CARGO_BIN_EXE_fmu-tools"))
@@ -29,6 +34,8 @@ fn calibrated_van(out: &Path) -> PathBuf {
             "--holdout-seconds",
             "40",
         ])
+        // (The search itself is driver-calibration's tests/tuning.rs's.)
+        .args(tuning)
         .arg("--driver")
         .arg(&driver)
         .arg("--out")
@@ -160,7 +167,7 @@ fn the_calibrated_driver_starts_at_the_calibration_and_says_so_in_its_descriptio
 #[test]
 fn a_copy_whose_calibration_was_changed_afterwards_is_refused_by_name() {
     let root = tempfile::tempdir().expect("temporary folder");
-    let copy = calibrated_van(&root.path().join("van"));
+    let copy = calibrated_van_with(&root.path().join("van"), &["--no-tuning"]);
     let mut files = entries(&copy);
     let calibration = files
         .iter_mut()
@@ -183,4 +190,28 @@ fn a_copy_whose_calibration_was_changed_afterwards_is_refused_by_name() {
         message.contains("another build or another copy of Driver"),
         "{message}"
     );
+}
+
+#[test]
+fn a_cycle_both_held_out_and_tuned_on_is_refused_before_anything_runs() {
+    let root = tempfile::tempdir().expect("temporary folder");
+    let out = root.path().join("van");
+    let output = Command::new(env!("CARGO_BIN_EXE_fmu-tools"))
+        .arg("calibrate")
+        .arg(fmu_dir().join("test-vehicles/DeliveryVan.fmu"))
+        .args(["--interface", "tools/vehicles/deliveryvan.toml", "--quiet"])
+        .args(["--holdout", "tools/cycles/udds.csv"])
+        .args(["--tune-cycle", "tools/cycles/udds.csv"])
+        .arg("--out")
+        .arg(&out)
+        .current_dir(repo_root())
+        .output()
+        .expect("run fmu-tools");
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert_eq!(output.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("udds is both a held-out cycle and a calibration cycle"),
+        "{stderr}"
+    );
+    assert!(!out.exists(), "something was written");
 }

@@ -1,0 +1,96 @@
+//! The auto-tuning on a packaged test vehicle: each controller's tuned objective is no worse than the shipped
+//! values' (the search keeps the start when it finds nothing better), the convergence curve never rises, every
+//! tuned value is inside the driver's declared range, and a search that moved a knob drives differently. Needs
+//! the packaged FMUs (`FMU_DIR`, else `target/fmu`).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
+use drive_metrics::cycle::DriveCycle;
+use driver_calibration::closed_loop::{ClosedLoop, CycleSpan};
+use driver_calibration::interface::InterfaceMap;
+use driver_calibration::tuning::{evaluations, tunables, tune, ObjectiveWeights, TuningOptions};
+use fmi_host::model_description::VariableKind;
+
+fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A packaged FMU; fails (not skips) with the command that makes it when missing.
+fn packaged(name: &str) -> PathBuf {
+    let dir = std::env::var_os("FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace().join("target/fmu"));
+    let path = dir.join(name);
+    assert!(
+        path.exists(),
+        "{} is missing: run `cargo run --release -p fmu-tools -- package` first",
+        path.display()
+    );
+    path
+}
+
+#[test]
+fn tuning_never_ends_worse_than_it_started_and_stays_within_the_ranges() {
+    let map =
+        InterfaceMap::load(&workspace().join("tools/vehicles/electrictruck.toml")).expect("map");
+    let closed_loop = ClosedLoop::open(
+        &packaged("Driver.fmu"),
+        &packaged("test-vehicles/ElectricTruck.fmu"),
+        &map,
+    )
+    .expect("the loop");
+    let cycle = Arc::new(
+        DriveCycle::read_csv(&workspace().join("tools/cycles/wltc_class3b.csv")).expect("cycle"),
+    );
+    let options = TuningOptions {
+        spans: vec![CycleSpan::first(cycle, 40.0)],
+        iterations: 3,
+        weights: ObjectiveWeights::default(),
+    };
+    let tunables = tunables();
+    let steps = AtomicUsize::new(0);
+    let tuned = tune(&closed_loop, &tunables, &options, &|| {
+        steps.fetch_add(1, Ordering::Relaxed);
+    })
+    .expect("tuned");
+    let most: u64 = tunables
+        .iter()
+        .map(|t| evaluations(t, options.iterations))
+        .sum();
+    let done = steps.load(Ordering::Relaxed) as u64;
+    assert!(
+        done > 0 && done <= most,
+        "{done} evaluations, at most {most} announced"
+    );
+    let description = closed_loop.driver.model_description();
+    let mut moved = 0;
+    for t in &tuned {
+        assert!(
+            t.objective <= t.start_objective,
+            "{}: {} > {}",
+            t.controller,
+            t.objective,
+            t.start_objective
+        );
+        assert!(
+            t.history.windows(2).all(|w| w[1] <= w[0]),
+            "{}: {:?}",
+            t.controller,
+            t.history
+        );
+        for ((name, value), (_, start)) in t.values.iter().zip(&t.start_values) {
+            let Some(VariableKind::Real(real)) = description.variable(name).map(|v| &v.kind) else {
+                panic!("{name} is not a Real parameter of the driver");
+            };
+            let (low, high) = (real.min.unwrap_or(f64::MIN), real.max.unwrap_or(f64::MAX));
+            assert!(
+                (low..=high).contains(value),
+                "{name} = {value} outside [{low}, {high}]"
+            );
+            moved += usize::from(value != start);
+        }
+    }
+    assert!(moved > 0, "no knob moved: {tuned:?}");
+}

@@ -4,7 +4,6 @@
 //! fails is reported with the run; the table runs every setup on every cycle. Needs the packaged FMUs
 //! (`FMU_DIR`, else `target/fmu`).
 
-use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use drive_metrics::cycle::DriveCycle;
@@ -16,32 +15,12 @@ use driver_calibration::CalibrationError;
 use fmi_host::cosim::ParameterValue;
 use fmu_tools::scenario::{builtin_variant, FmuCache, RunOverrides, Scenario, ScenarioContext};
 
+mod common;
+
+use common::{fmu_dir, packaged, workspace};
+
 /// How much of the ARB transient the truck drives \[s\]: two launches and stops.
 const TRUCK_SPAN_S: f64 = 120.0;
-
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn fmu_dir() -> PathBuf {
-    std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target/fmu"))
-}
-
-/// A packaged FMU: in `$FMU_DIR`, or `target/fmu` of the workspace.
-///
-/// # Panics
-/// When it is missing, with the command that makes it: a test must not pass by skipping.
-fn packaged(name: &str) -> PathBuf {
-    let path = fmu_dir().join(name);
-    assert!(
-        path.exists(),
-        "{} is missing: run `cargo run --release -p fmu-tools -- package` first",
-        path.display()
-    );
-    path
-}
 
 fn cycle(name: &str) -> Arc<DriveCycle> {
     Arc::new(

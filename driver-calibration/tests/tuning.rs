@@ -3,7 +3,6 @@
 //! tuned value is inside the driver's declared range, and a search that moved a knob drives differently. Needs
 //! the packaged FMUs (`FMU_DIR`, else `target/fmu`).
 
-use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
@@ -13,23 +12,9 @@ use driver_calibration::interface::InterfaceMap;
 use driver_calibration::tuning::{evaluations, tunables, tune, ObjectiveWeights, TuningOptions};
 use fmi_host::model_description::VariableKind;
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
 
-/// A packaged FMU; fails (not skips) with the command that makes it when missing.
-fn packaged(name: &str) -> PathBuf {
-    let dir = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target/fmu"));
-    let path = dir.join(name);
-    assert!(
-        path.exists(),
-        "{} is missing: run `cargo run --release -p fmu-tools -- package` first",
-        path.display()
-    );
-    path
-}
+use common::{packaged, workspace};
 
 #[test]
 fn tuning_never_ends_worse_than_it_started_and_stays_within_the_ranges() {

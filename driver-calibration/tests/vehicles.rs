@@ -8,26 +8,9 @@ use driver_calibration::driveline::{GearSource, RatioSource};
 use driver_calibration::model::ALL_VALIDATION;
 use driver_calibration::{calibrate, CalibrateOptions, Calibration, CalibrationError};
 
-fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
 
-/// A packaged FMU: in `$FMU_DIR`, or `target/fmu` of the workspace.
-///
-/// # Panics
-/// When it is missing, with the command that makes it: a test must not pass by skipping.
-fn packaged(name: &str) -> PathBuf {
-    let directory = std::env::var_os("FMU_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| workspace().join("target/fmu"));
-    let path = directory.join(name);
-    assert!(
-        path.exists(),
-        "{} is missing: run `cargo run --release -p fmu-tools -- package` first",
-        path.display()
-    );
-    path
-}
+use common::{packaged, workspace};
 
 fn options(fmu: &str, map: Option<&Path>, command: &str) -> CalibrateOptions {
     CalibrateOptions {

@@ -258,8 +258,8 @@ impl CostFunction for Search<'_> {
     }
 }
 
-/// The evaluations one controller's tuning takes at most: the simplex, then up to two per iteration (a
-/// shrink takes more, rarely).
+/// About the evaluations one controller's tuning takes, for a progress bar: the simplex, then two per
+/// iteration (a reflection and an expansion or contraction; a shrink, rare, takes one per knob more).
 pub fn evaluations(tunable: &Tunable, iterations: u64) -> u64 {
     tunable.knobs.len() as u64 + 1 + 2 * iterations
 }

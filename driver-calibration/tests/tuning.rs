@@ -40,15 +40,18 @@ fn tuning_never_ends_worse_than_it_started_and_stays_within_the_ranges() {
         steps.fetch_add(1, Ordering::Relaxed);
     })
     .expect("tuned");
-    let most: u64 = tunables
+    // One progress step per evaluation of the search, each on the convergence curve.
+    let done = steps.load(Ordering::Relaxed);
+    let curve: usize = tuned.iter().map(|t| t.history.len()).sum();
+    assert!(
+        done > tunables.len() && done == curve,
+        "{done} steps, {curve} points"
+    );
+    let announced: u64 = tunables
         .iter()
         .map(|t| evaluations(t, options.iterations))
         .sum();
-    let done = steps.load(Ordering::Relaxed) as u64;
-    assert!(
-        done > 0 && done <= most,
-        "{done} evaluations, at most {most} announced"
-    );
+    assert!(announced > 0);
     let description = closed_loop.driver.model_description();
     let mut moved = 0;
     for t in &tuned {

@@ -19,6 +19,7 @@
 pub mod calibrated_driver;
 pub mod closed_loop;
 pub mod driveline;
+pub mod driver_stage;
 mod error;
 pub mod experiments;
 pub mod figures;
@@ -127,6 +128,13 @@ pub struct Calibration {
     pub figures: VehicleFigures,
     /// The identified model.
     pub model: IdentifiedModel,
+    /// The ARX model of `fmu-tools identify`'s structure on the same experiments (compared in the fit table;
+    /// the MPC may predict with it, see [`driver_stage::MpcModel`]).
+    pub arx_model: IdentifiedModel,
+    /// Which model the calibrated driver's MPC predicts with.
+    pub mpc_model: driver_stage::MpcModel,
+    /// The MPC tuned on the other model (not shipped), for the report.
+    pub mpc_alternative: Option<tuning::Tuned>,
     /// The model's speed over each experiment.
     pub simulated: Vec<Vec<f64>>,
     /// The fit table.
@@ -291,6 +299,15 @@ pub fn calibrate(
     model.validate().map_err(|e| {
         CalibrationError::NotIdentifiable(format!("the identified model is not usable: {e}"))
     })?;
+    let mut arx = arx;
+    arx.description = format!(
+        "ARX vehicle model of {} identified by fmu-tools calibrate from its interface only, at {ts} s",
+        rig.interface.model_name
+    );
+    arx.provenance.command = options.command.clone();
+    arx.provenance.truck_parameters = model.provenance.truck_parameters.clone();
+    arx.provenance.fits =
+        model::recorded_fits(&model::fit_table(&all, &model::simulate_all(&arx, &all)?));
     lap("identification", &mut timings);
 
     let mut calibration = Calibration {
@@ -311,55 +328,15 @@ pub fn calibrate(
         fits,
         comparison,
         timings,
+        arx_model: arx,
+        mpc_model: driver_stage::MpcModel::Structured,
+        mpc_alternative: None,
         calibrated_driver: None,
         before_after: None,
         tuned: Vec::new(),
     };
     if let Some(driver) = &options.driver_fmu {
-        let mut copy =
-            calibrated_driver::calibrated_driver(driver, &calibration.driver_calibration())?;
-        if let Some(tuning) = &options.tuning {
-            let tunables = tuning::tunables();
-            progress(Progress::Stage {
-                name: "tuning",
-                steps: tunables
-                    .iter()
-                    .map(|t| tuning::evaluations(t, tuning.iterations) as usize)
-                    .sum(),
-            });
-            let closed_loop = closed_loop::ClosedLoop::new(
-                holdout::loaded_copy(&copy.fmu)?,
-                "calibrated Driver.fmu",
-                FmuArchive::open(&options.fmu)
-                    .and_then(FmuArchive::load)
-                    .map_err(|e| CalibrationError::Fmu(e.to_string()))?,
-                calibration.interface.clone(),
-            );
-            calibration.tuned = tuning::tune(&closed_loop, &tunables, tuning, &|| {
-                progress(Progress::Step("evaluation"))
-            })?;
-            copy = calibrated_driver::calibrated_driver(driver, &calibration.driver_calibration())?;
-            lap(
-                &format!("tuning ({} controllers in parallel)", tunables.len()),
-                &mut calibration.timings,
-            );
-        }
-        if !options.holdout.is_empty() {
-            progress(Progress::Stage {
-                name: "held-out cycles",
-                steps: 1,
-            });
-            calibration.before_after = Some(holdout::before_after(
-                driver,
-                &copy.fmu,
-                &options.fmu,
-                &calibration.interface,
-                &options.holdout,
-            )?);
-            progress(Progress::Step("shipped and calibrated driver"));
-            lap("held-out cycles", &mut calibration.timings);
-        }
-        calibration.calibrated_driver = Some(copy);
+        driver_stage::run(driver, options, &mut calibration, progress)?;
     }
     Ok(calibration)
 }
@@ -438,7 +415,10 @@ impl Calibration {
             command: self.command.clone(),
             start_values,
             notes: Vec::new(),
-            prediction_model: self.model.clone(),
+            prediction_model: match self.mpc_model {
+                driver_stage::MpcModel::Structured => self.model.clone(),
+                driver_stage::MpcModel::Arx => self.arx_model.clone(),
+            },
         }
     }
 

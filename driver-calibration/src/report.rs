@@ -665,6 +665,18 @@ fn tuning_section(text: &mut String, calibration: &Calibration) {
             );
         }
     }
+    let mpc = calibration.tuned.iter().find(|t| t.controller == "mpc");
+    if let (Some(shipped), Some(other)) = (mpc, &calibration.mpc_alternative) {
+        let _ = writeln!(
+            text,
+            "\nThe MPC was tuned twice, predicting with each identified model; the copy ships the one whose \
+             tuned MPC drives the calibration cycles better: {} (objective {:.3}, against {:.3} with the \
+             other).",
+            calibration.mpc_model.describe(),
+            shipped.objective,
+            other.objective
+        );
+    }
 }
 
 fn calibration_text(calibration: &Calibration) -> String {

@@ -1,0 +1,143 @@
+//! The calibrated driver, after the identification: the controllers tuned on the calibration cycles, the
+//! MPC's prediction model chosen by how the MPC drives with each, the calibrated `Driver.fmu` written, and the
+//! copy compared with the shipped driver on the held-out cycles.
+
+use std::path::Path;
+use std::time::Instant;
+
+use fmi_host::fmu::FmuArchive;
+use serde::Serialize;
+
+use crate::calibrated_driver::{calibrated_driver, CalibratedDriver};
+use crate::closed_loop::ClosedLoop;
+use crate::{holdout, tuning, CalibrateOptions, Calibration, CalibrationError, Progress};
+
+/// The model the calibrated MPC predicts with: the one whose tuned MPC drives the calibration cycles better.
+/// The structured model fits the experiments better; the ARX (`fmu-tools identify`'s structure) can still be
+/// the better predictor for the MPC in closed loop, as on the reference truck, whose shipped MPC was tuned on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MpcModel {
+    /// `model.json`, the structured model.
+    Structured,
+    /// The ARX model of the fit table.
+    Arx,
+}
+
+impl MpcModel {
+    /// How the report names it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Self::Structured => "the structured model (model.json)",
+            Self::Arx => "the ARX model of `fmu-tools identify`'s structure",
+        }
+    }
+}
+
+/// Runs the driver stage for the packaged `driver`, filling `calibration`'s copy, tuning and comparison.
+pub fn run(
+    driver: &Path,
+    options: &CalibrateOptions,
+    calibration: &mut Calibration,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<(), CalibrationError> {
+    let mut copy = calibrated_driver(driver, &calibration.driver_calibration())?;
+    if let Some(tuning) = &options.tuning {
+        let started = Instant::now();
+        tune(driver, options, tuning, calibration, &copy, progress)?;
+        copy = calibrated_driver(driver, &calibration.driver_calibration())?;
+        let seconds = started.elapsed().as_secs_f64();
+        progress(Progress::Done(seconds));
+        calibration
+            .timings
+            .push(("tuning (every controller in parallel)".into(), seconds));
+    }
+    if !options.holdout.is_empty() {
+        let started = Instant::now();
+        progress(Progress::Stage {
+            name: "held-out cycles",
+            steps: 1,
+        });
+        calibration.before_after = Some(holdout::before_after(
+            driver,
+            &copy.fmu,
+            &options.fmu,
+            &calibration.interface,
+            &options.holdout,
+        )?);
+        progress(Progress::Step("shipped and calibrated driver"));
+        let seconds = started.elapsed().as_secs_f64();
+        progress(Progress::Done(seconds));
+        calibration
+            .timings
+            .push(("held-out cycles".into(), seconds));
+    }
+    calibration.calibrated_driver = Some(copy);
+    Ok(())
+}
+
+/// Tunes every controller on the copy with the structured model, and the MPC also on a copy with the ARX
+/// model, all in parallel; keeps the MPC of the lower objective and its model.
+fn tune(
+    driver: &Path,
+    options: &CalibrateOptions,
+    tuning: &tuning::TuningOptions,
+    calibration: &mut Calibration,
+    copy: &CalibratedDriver,
+    progress: &(dyn Fn(Progress<'_>) + Sync),
+) -> Result<(), CalibrationError> {
+    let tunables = tuning::tunables();
+    let mpc: Vec<tuning::Tunable> = tunables
+        .iter()
+        .filter(|t| t.setup.name == "mpc")
+        .cloned()
+        .collect();
+    progress(Progress::Stage {
+        name: "tuning",
+        steps: tunables
+            .iter()
+            .chain(&mpc)
+            .map(|t| tuning::evaluations(t, tuning.iterations) as usize)
+            .sum(),
+    });
+    let vehicle = || {
+        FmuArchive::open(&options.fmu)
+            .and_then(FmuArchive::load)
+            .map_err(|e| CalibrationError::Fmu(e.to_string()))
+    };
+    let structured = ClosedLoop::new(
+        holdout::loaded_copy(&copy.fmu)?,
+        "calibrated Driver.fmu",
+        vehicle()?,
+        calibration.interface.clone(),
+    );
+    let mut with_arx = calibration.driver_calibration();
+    with_arx.prediction_model = calibration.arx_model.clone();
+    let arx = ClosedLoop::new(
+        holdout::loaded_copy(&calibrated_driver(driver, &with_arx)?.fmu)?,
+        "calibrated Driver.fmu (ARX model)",
+        vehicle()?,
+        calibration.interface.clone(),
+    );
+    let step = || progress(Progress::Step("evaluation"));
+    let (all, arx_mpc) = rayon::join(
+        || tuning::tune(&structured, &tunables, tuning, &step),
+        || tuning::tune(&arx, &mpc, tuning, &step),
+    );
+    let mut tuned = all?;
+    let arx_mpc = arx_mpc?;
+    calibration.mpc_model = MpcModel::Structured;
+    if let (Some(arx_best), Some(index)) = (
+        arx_mpc.into_iter().next(),
+        tuned.iter().position(|t| t.controller == "mpc"),
+    ) {
+        if arx_best.objective < tuned[index].objective {
+            calibration.mpc_model = MpcModel::Arx;
+            calibration.mpc_alternative = Some(std::mem::replace(&mut tuned[index], arx_best));
+        } else {
+            calibration.mpc_alternative = Some(arx_best);
+        }
+    }
+    calibration.tuned = tuned;
+    Ok(())
+}

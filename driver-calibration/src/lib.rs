@@ -257,29 +257,14 @@ pub fn calibrate(
     }
     let simulated = model::simulate_all(&model, &all)?;
     let fits = model::fit_table(&all, &simulated);
-    let summary = |rows: &[FitRow]| {
-        let pick = |name: &str| {
-            rows.iter()
-                .find(|r| r.data_set == name)
-                .and_then(|r| r.fit_percent)
-        };
-        (pick(model::ALL_VALIDATION), pick(model::ALL_ESTIMATION))
-    };
-    let mut comparison = Vec::new();
-    for (name, candidate) in [
-        ("ARX as `fmu-tools identify` fits it (2 poles, gas 2, brake 1, constant, gas offset, air drag), least squares", &arx),
-        ("structured model at the vehicle figures (the search's start)", &structured::model_file(&start, &driveline, ts)),
-    ] {
-        let rows = model::fit_table(&all, &model::simulate_all(candidate, &all)?);
-        let (validation_fit, estimation_fit) = summary(&rows);
-        comparison.push((name.to_string(), validation_fit, estimation_fit));
-    }
-    let (validation_fit, estimation_fit) = summary(&fits);
-    comparison.push((
-        "structured model fitted by its simulation error (written)".to_string(),
-        validation_fit,
-        estimation_fit,
-    ));
+    let comparison = structure_comparison(
+        &all,
+        &[
+            ("ARX as `fmu-tools identify` fits it (2 poles, gas 2, brake 1, constant, gas offset, air drag), least squares", &arx),
+            ("structured model at the vehicle figures (the search's start)", &structured::model_file(&start, &driveline, ts)),
+        ],
+        &fits,
+    )?;
     model.description = format!(
         "Vehicle model of {} identified by fmu-tools calibrate from its interface only, at {ts} s",
         rig.interface.model_name
@@ -299,15 +284,7 @@ pub fn calibrate(
     model.validate().map_err(|e| {
         CalibrationError::NotIdentifiable(format!("the identified model is not usable: {e}"))
     })?;
-    let mut arx = arx;
-    arx.description = format!(
-        "ARX vehicle model of {} identified by fmu-tools calibrate from its interface only, at {ts} s",
-        rig.interface.model_name
-    );
-    arx.provenance.command = options.command.clone();
-    arx.provenance.truck_parameters = model.provenance.truck_parameters.clone();
-    arx.provenance.fits =
-        model::recorded_fits(&model::fit_table(&all, &model::simulate_all(&arx, &all)?));
+    let arx = described_arx(arx, &model, &all, &rig.interface.model_name, ts)?;
     lap("identification", &mut timings);
 
     let mut calibration = Calibration {
@@ -339,6 +316,55 @@ pub fn calibrate(
         driver_stage::run(driver, options, &mut calibration, progress)?;
     }
     Ok(calibration)
+}
+
+/// The ARX model as a model file of its own: described, with the structured model's provenance and its own
+/// fits (the MPC may predict with it).
+fn described_arx(
+    mut arx: IdentifiedModel,
+    model: &IdentifiedModel,
+    all: &[Experiment],
+    model_name: &str,
+    ts: f64,
+) -> Result<IdentifiedModel, CalibrationError> {
+    arx.description = format!(
+        "ARX vehicle model of {model_name} identified by fmu-tools calibrate from its interface only, at {ts} s"
+    );
+    arx.provenance.command = model.provenance.command.clone();
+    arx.provenance.truck_parameters = model.provenance.truck_parameters.clone();
+    arx.provenance.fits =
+        model::recorded_fits(&model::fit_table(all, &model::simulate_all(&arx, all)?));
+    Ok(arx)
+}
+
+/// The fit table's summary per model structure: (structure, validation fit, estimation fit) \[%\] for each
+/// candidate, then the written model's (`fits`).
+fn structure_comparison(
+    all: &[Experiment],
+    candidates: &[(&str, &IdentifiedModel)],
+    fits: &[FitRow],
+) -> Result<Vec<(String, Option<f64>, Option<f64>)>, CalibrationError> {
+    let summary = |rows: &[FitRow]| {
+        let pick = |name: &str| {
+            rows.iter()
+                .find(|r| r.data_set == name)
+                .and_then(|r| r.fit_percent)
+        };
+        (pick(model::ALL_VALIDATION), pick(model::ALL_ESTIMATION))
+    };
+    let mut comparison = Vec::new();
+    for (name, candidate) in candidates {
+        let rows = model::fit_table(all, &model::simulate_all(candidate, all)?);
+        let (validation_fit, estimation_fit) = summary(&rows);
+        comparison.push((name.to_string(), validation_fit, estimation_fit));
+    }
+    let (validation_fit, estimation_fit) = summary(fits);
+    comparison.push((
+        "structured model fitted by its simulation error (written)".to_string(),
+        validation_fit,
+        estimation_fit,
+    ));
+    Ok(comparison)
 }
 
 impl Calibration {

@@ -140,7 +140,7 @@ pub struct Calibration {
     /// The fit table.
     pub fits: Vec<FitRow>,
     /// The model structures compared: (structure, validation fit, estimation fit) \[%\].
-    pub comparison: Vec<(String, Option<f64>, Option<f64>)>,
+    pub comparison: Vec<StructureFit>,
     /// Wall time per stage \[s\].
     pub timings: Vec<(String, f64)>,
     /// The calibrated copy of the packaged driver (`Driver.fmu` in the output).
@@ -337,13 +337,16 @@ fn described_arx(
     Ok(arx)
 }
 
+/// One row of the structures compared: (structure, validation fit, estimation fit) \[%\].
+pub type StructureFit = (String, Option<f64>, Option<f64>);
+
 /// The fit table's summary per model structure: (structure, validation fit, estimation fit) \[%\] for each
 /// candidate, then the written model's (`fits`).
 fn structure_comparison(
     all: &[Experiment],
     candidates: &[(&str, &IdentifiedModel)],
     fits: &[FitRow],
-) -> Result<Vec<(String, Option<f64>, Option<f64>)>, CalibrationError> {
+) -> Result<Vec<StructureFit>, CalibrationError> {
     let summary = |rows: &[FitRow]| {
         let pick = |name: &str| {
             rows.iter()

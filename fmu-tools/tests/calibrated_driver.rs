@@ -137,7 +137,9 @@ fn the_calibrated_driver_starts_at_the_calibration_and_says_so_in_its_descriptio
         differs_from_shipped += usize::from(shipped_start.as_deref() != Some(start.as_str()));
     }
     // fmi2Reset starts the instance again at the calibration, not at the binary's own defaults.
-    driver.set_real_by_name("ff_mass", 20_000.0).expect("a master's value");
+    driver
+        .set_real_by_name("ff_mass", 20_000.0)
+        .expect("a master's value");
     driver.reset().expect("reset");
     driver.setup_experiment(None, 0.0, None).expect("setup");
     driver.enter_initialization_mode().expect("enter");

@@ -718,8 +718,10 @@ fn calibration_text(calibration: &Calibration) -> String {
     for note in notes.iter().filter_map(|n| n.as_str()) {
         let _ = writeln!(text, "\n- {note}");
     }
-    text.push_str(
-        "\nThe MPC predicts with the identified model (`model.json`, also inside calibration.json).\n",
+    let _ = writeln!(
+        text,
+        "\nThe MPC predicts with {} (inside calibration.json).",
+        calibration.mpc_model.describe()
     );
     text
 }

@@ -46,8 +46,8 @@ pub struct CalibratedDriver {
     pub guid: String,
     /// The GUID of the driver it was copied from.
     pub base_guid: String,
-    /// `resources/calibration.json` as written.
-    pub calibration_json: String,
+    /// `resources/calibration.json` as written (figures clamped into the driver's ranges, with their notes).
+    pub file: CalibrationFile,
 }
 
 /// The copy of `driver_fmu` with `file` in its resources. A Real figure outside the driver's declared range
@@ -82,7 +82,7 @@ pub fn calibrated_driver(
         fmu,
         guid,
         base_guid: description.guid.clone(),
-        calibration_json,
+        file,
     })
 }
 

@@ -36,7 +36,7 @@ use std::sync::Arc;
 use drive_metrics::cycle::DriveCycle;
 use drive_metrics::metrics::{MetricSettings, Metrics, Trace};
 use fmi_host::cosim::{
-    parameter_value, Connection, CosimConfig, Cosimulation, MasterOptions, ParameterValue,
+    parameter_value, ticks, Connection, CosimConfig, Cosimulation, MasterOptions, ParameterValue,
     ParticipantConfig, Recording, Signal, SourceConfig, SourceFeed, Supervision, TimeFunction,
     VariablePath,
 };
@@ -66,7 +66,8 @@ const COLUMN_DESIRED: usize = 0;
 const COLUMN_SPEED: usize = 1;
 const COLUMN_ACCELERATOR: usize = 2;
 const COLUMN_BRAKE: usize = 3;
-const MICROS_PER_S: f64 = 1e6;
+/// Microseconds per second, as the master counts time.
+const MICROS_PER_S: f64 = ticks::MICROS_PER_S as f64;
 
 /// One way to run the driver: a name for tables and messages, and the parameters set on `Driver.fmu` before
 /// initialization, the controller among them.
@@ -349,9 +350,11 @@ impl ClosedLoop {
         let driver_step_s = parameter_value(&driver, "sample_time")
             .filter(|s| s.is_finite() && *s > 0.0)
             .ok_or_else(|| format!("{} has no positive `sample_time`", self.driver_name))?;
-        let driver_step_us = whole_micros(driver_step_s, "the driver's sample time")?;
+        let driver_step_us = ticks::to_micros(driver_step_s, "the driver's sample time")
+            .map_err(|e| e.to_string())?;
         let vehicle_step_s = communication_step_s(&self.vehicle, driver_step_s);
-        let vehicle_step_us = whole_micros(vehicle_step_s, "the vehicle's communication step")?;
+        let vehicle_step_us = ticks::to_micros(vehicle_step_s, "the vehicle's communication step")
+            .map_err(|e| e.to_string())?;
         let stop_us = stop_us(span, driver_step_us)?;
         let vehicle = ParticipantConfig {
             name: VEHICLE.into(),
@@ -405,7 +408,7 @@ impl ClosedLoop {
             }
         }
         let settings = metric_settings(interface, &vehicle);
-        let record_us = gcd(driver_step_us, vehicle_step_us);
+        let record_us = ticks::gcd(driver_step_us, vehicle_step_us);
         Ok(Plan {
             config: CosimConfig {
                 participants: vec![
@@ -604,25 +607,6 @@ fn feed(participant: &str, variable: &str) -> SourceFeed {
     SourceFeed {
         target: VariablePath::new(participant, variable),
         lookahead_s: 0.0,
-    }
-}
-
-/// `duration_s` in whole microseconds, as the master counts time.
-fn whole_micros(duration_s: f64, what: &str) -> Result<u64, String> {
-    let us = (duration_s * MICROS_PER_S).round();
-    if !((0.0..1e15).contains(&us)) || (us - duration_s * MICROS_PER_S).abs() > 1e-3 {
-        return Err(format!(
-            "{what} ({duration_s} s) is not a whole number of microseconds"
-        ));
-    }
-    Ok(us as u64)
-}
-
-fn gcd(a: u64, b: u64) -> u64 {
-    if b == 0 {
-        a
-    } else {
-        gcd(b, a % b)
     }
 }
 

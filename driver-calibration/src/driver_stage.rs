@@ -5,7 +5,7 @@
 use std::path::Path;
 use std::time::Instant;
 
-use fmi_host::fmu::FmuArchive;
+use fmi_host::fmu::{Fmu, FmuArchive};
 use serde::Serialize;
 
 use crate::calibrated_driver::{calibrated_driver, CalibratedDriver};
@@ -42,9 +42,13 @@ pub fn run(
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<(), CalibrationError> {
     let mut copy = calibrated_driver(driver, &calibration.driver_calibration())?;
+    // Loaded once for every closed loop (an `Fmu` is shared, not copied, between runs).
+    let vehicle = FmuArchive::open(&options.fmu)
+        .and_then(FmuArchive::load)
+        .map_err(|e| CalibrationError::Fmu(e.to_string()))?;
     if let Some(tuning) = &options.tuning {
         let started = Instant::now();
-        tune(driver, options, tuning, calibration, &copy, progress)?;
+        tune(driver, &vehicle, tuning, calibration, &copy, progress)?;
         copy = calibrated_driver(driver, &calibration.driver_calibration())?;
         let seconds = started.elapsed().as_secs_f64();
         progress(Progress::Done(seconds));
@@ -61,7 +65,7 @@ pub fn run(
         calibration.before_after = Some(holdout::before_after(
             driver,
             &copy.fmu,
-            &options.fmu,
+            &vehicle,
             &calibration.interface,
             &options.holdout,
         )?);
@@ -80,7 +84,7 @@ pub fn run(
 /// model, all in parallel; keeps the MPC of the lower objective and its model.
 fn tune(
     driver: &Path,
-    options: &CalibrateOptions,
+    vehicle: &Fmu,
     tuning: &tuning::TuningOptions,
     calibration: &mut Calibration,
     copy: &CalibratedDriver,
@@ -100,15 +104,10 @@ fn tune(
             .map(|t| tuning::evaluations(t, tuning.iterations) as usize)
             .sum(),
     });
-    let vehicle = || {
-        FmuArchive::open(&options.fmu)
-            .and_then(FmuArchive::load)
-            .map_err(|e| CalibrationError::Fmu(e.to_string()))
-    };
     let structured = ClosedLoop::new(
         holdout::loaded_copy(&copy.fmu)?,
         "calibrated Driver.fmu",
-        vehicle()?,
+        vehicle.clone(),
         calibration.interface.clone(),
     );
     let mut with_arx = calibration.driver_calibration();
@@ -116,7 +115,7 @@ fn tune(
     let arx = ClosedLoop::new(
         holdout::loaded_copy(&calibrated_driver(driver, &with_arx)?.fmu)?,
         "calibrated Driver.fmu (ARX model)",
-        vehicle()?,
+        vehicle.clone(),
         calibration.interface.clone(),
     );
     let step = || progress(Progress::Step("evaluation"));

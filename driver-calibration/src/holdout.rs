@@ -32,11 +32,11 @@ pub struct BeforeAfter {
 }
 
 /// Runs [`compared_controllers`] on every span with `shipped` and with the calibrated copy `calibrated_fmu`
-/// (its bytes), driving `vehicle_fmu` through `interface`.
+/// (its bytes), driving `vehicle` through `interface`.
 pub fn before_after(
     shipped: &Path,
     calibrated_fmu: &[u8],
-    vehicle_fmu: &Path,
+    vehicle: &Fmu,
     interface: &Interface,
     spans: &[CycleSpan],
 ) -> Result<BeforeAfter, CalibrationError> {
@@ -52,7 +52,7 @@ pub fn before_after(
         (loaded_copy(calibrated_fmu)?, "calibrated Driver.fmu"),
     ];
     for (driver, name) in drivers {
-        let closed_loop = ClosedLoop::new(driver, name, load(vehicle_fmu)?, interface.clone());
+        let closed_loop = ClosedLoop::new(driver, name, vehicle.clone(), interface.clone());
         tables.push(drive_table(&closed_loop, &setups, spans)?);
     }
     let after = tables.pop().unwrap_or_default();

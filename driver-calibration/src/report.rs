@@ -689,33 +689,21 @@ fn calibration_text(calibration: &Calibration) -> String {
         "The vehicle's identification (experiments, driveline, fits on validation experiments): \
          [identification.md](identification.md).\n"
     );
-    let file = calibration.driver_calibration();
+    // The file as the copy ships it (clamped figures and their notes), else as the calibration gives it.
+    let file = calibration.calibrated_driver.as_ref().map_or_else(
+        || calibration.driver_calibration(),
+        |copy| copy.file.clone(),
+    );
     text.push_str(
         "## The calibrated Driver.fmu\n\n`Driver.fmu` here is a copy of the packaged driver whose \
          `resources/calibration.json` the binary applies as its defaults; its modelDescription.xml carries \
          the same start values and a GUID of its own. A master sets parameters on top as usual.\n\n\
          | parameter | calibrated default |\n|---|---:|\n",
     );
-    let written = calibration
-        .calibrated_driver
-        .as_ref()
-        .and_then(|copy| serde_json::from_str::<serde_json::Value>(&copy.calibration_json).ok());
-    let values = written
-        .as_ref()
-        .and_then(|v| v.get("start_values"))
-        .and_then(|v| v.as_object())
-        .cloned()
-        .unwrap_or_else(|| file.start_values.clone().into_iter().collect());
-    for (name, value) in &values {
+    for (name, value) in &file.start_values {
         let _ = writeln!(text, "| `{name}` | {value} |");
     }
-    let notes = written
-        .as_ref()
-        .and_then(|v| v.get("notes"))
-        .and_then(|v| v.as_array())
-        .cloned()
-        .unwrap_or_default();
-    for note in notes.iter().filter_map(|n| n.as_str()) {
+    for note in &file.notes {
         let _ = writeln!(text, "\n- {note}");
     }
     let _ = writeln!(

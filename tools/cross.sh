@@ -39,9 +39,9 @@ need_debian() {
 # both come as prebuilt wheels from PyPI into .venv (seconds, where `cargo install cargo-zigbuild` takes minutes).
 need_zig() {
   python3 -c 'import ziglang' 2>/dev/null ||
-    { log "installing ziglang $ZIGLANG_VERSION into .venv"; python3 -m pip install -q --disable-pip-version-check "ziglang==$ZIGLANG_VERSION" >&2; }
+    { log "installing ziglang $ZIGLANG_VERSION into .venv"; python3 -m pip install -q --no-cache-dir --disable-pip-version-check "ziglang==$ZIGLANG_VERSION" >&2; }
   [ -x "$REPO_ROOT/.venv/bin/cargo-zigbuild" ] ||
-    { log "installing cargo-zigbuild $CARGO_ZIGBUILD_VERSION into .venv"; python3 -m pip install -q --disable-pip-version-check "cargo-zigbuild==$CARGO_ZIGBUILD_VERSION" >&2; }
+    { log "installing cargo-zigbuild $CARGO_ZIGBUILD_VERSION into .venv"; python3 -m pip install -q --no-cache-dir --disable-pip-version-check "cargo-zigbuild==$CARGO_ZIGBUILD_VERSION" >&2; }
 }
 
 # win64 and aarch64: Debian's Rust 1.96 with its standard library's sources (rustup cannot fetch other targets

@@ -28,6 +28,15 @@ if [ ${#need_apt[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq "${need_apt[@]}" >/dev/null
 fi
 
+# A cold build and every test fill several GB (target/ and .venv): say so before a tool fails half-way with
+# "No space left on device".
+free_kib="$(df -Pk "$repo_root" | awk 'NR == 2 { print $4 }')"
+want_kib=$((10 * 1024 * 1024))
+if [ -n "$free_kib" ] && [ "$free_kib" -lt "$want_kib" ] && [ ! -d "$repo_root/target/debug" ]; then
+  echo "setup: warning: only $((free_kib / 1024)) MiB free on the disk of $repo_root; a cold build and every" \
+    "test need about 10 GiB (target/ and .venv)" >&2
+fi
+
 # The Python side: fmpy (pinned) and the FMU Manipulation Toolbox, in a project-local virtual environment.
 venv="$repo_root/.venv"
 requirements="$repo_root/tests/python/requirements.txt"
@@ -36,7 +45,7 @@ want="$(sha256sum "$requirements" | cut -d' ' -f1)"
 if [ ! -x "$venv/bin/python" ] || [ "$(cat "$stamp" 2>/dev/null)" != "$want" ]; then
   echo "setup: creating the Python environment in .venv"
   python3 -m venv "$venv"
-  "$venv/bin/pip" install -q --disable-pip-version-check -r "$requirements"
+  "$venv/bin/pip" install -q --no-cache-dir --disable-pip-version-check -r "$requirements"
   echo "$want" > "$stamp"
 fi
 export PATH="$venv/bin:$PATH"

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!-- Generated from the variable table in fmu-driver/src; do not edit. Rewrite it with: UPDATE_MODEL_DESCRIPTION=1 cargo test -p fmu-driver -->
-<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{ac0739bb-19a2-839d-38fd-f322d1959ebe}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="Driver" guid="{b1072204-288f-49b9-77e2-e790da50797e}" description="Human-like longitudinal driver: presses the accelerator and brake pedals to follow a desired speed as a human would" author="fmu-driver-truck project" version="0.1.0" license="MIT OR Apache-2.0" generationTool="fmi-slave 0.1.0" variableNamingConvention="flat" numberOfEventIndicators="0">
   <CoSimulation modelIdentifier="Driver" needsExecutionTool="false" canHandleVariableCommunicationStepSize="true" canInterpolateInputs="false" maxOutputDerivativeOrder="0" canRunAsynchronuously="false" canBeInstantiatedOnlyOncePerProcess="false" canNotUseMemoryManagementFunctions="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" providesDirectionalDerivative="false"/>
   <UnitDefinitions>
     <Unit name="%">
@@ -374,14 +374,30 @@
       <Real unit="s" min="0" max="5" start="0.05"/>
     </ScalarVariable>
     <!-- 72 -->
+    <ScalarVariable name="comfort_shaping" valueReference="154" description="Follow steps of the desired speed at the comfort limits, seen no earlier than the lead + 1 s" causality="parameter" variability="fixed">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <!-- 73 -->
+    <ScalarVariable name="comfort_acceleration" valueReference="155" description="Comfort acceleration up to 25 km/h (less above, as VECTO's driver), 0.1 to 5 m/s2" causality="parameter" variability="fixed">
+      <Real unit="m/s2" min="0.1" max="5" start="1"/>
+    </ScalarVariable>
+    <!-- 74 -->
+    <ScalarVariable name="comfort_deceleration" valueReference="156" description="Comfort deceleration up to 50 km/h (less above, as VECTO's driver), 0.1 to 8 m/s2" causality="parameter" variability="fixed">
+      <Real unit="m/s2" min="0.1" max="8" start="1"/>
+    </ScalarVariable>
+    <!-- 75 -->
+    <ScalarVariable name="ramp_follow_limit" valueReference="157" description="Desired-speed ramps up to this steep are followed as given, steeper ones at the comfort limits, 0 to 20 m/s2" causality="parameter" variability="fixed">
+      <Real unit="m/s2" min="0" max="20" start="3"/>
+    </ScalarVariable>
+    <!-- 76 -->
     <ScalarVariable name="hold_accelerator" valueReference="160" description="controller = hold: accelerator pedal position held, 0 to 100 %" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
     </ScalarVariable>
-    <!-- 73 -->
+    <!-- 77 -->
     <ScalarVariable name="hold_brake" valueReference="161" description="controller = hold: brake pedal position held, 0 to 100 %" causality="parameter" variability="fixed">
       <Real unit="%" min="0" max="100" start="0"/>
     </ScalarVariable>
-    <!-- 74 -->
+    <!-- 78 -->
     <ScalarVariable name="controller_item" valueReference="1100" description="controller as an Integer, for masters without enumerations (libcosim, Ecos): 1 = pid, 2 = pi_ff, 3 = mpc, 4 = hold" causality="parameter" variability="fixed">
       <Integer min="1" max="4" start="1"/>
     </ScalarVariable>

@@ -9,6 +9,7 @@ use crate::gear_stimuli::GearStimuli;
 use crate::human_limits::{Foot, HumanLimits};
 use crate::io::{ActivePedal, DriverInputs, DriverOutputs};
 use crate::perception::{delay_samples, Perception, PerceptionDelay};
+use crate::reference_shaping::{ReferenceShaping, ShapingLimits, ShapingState, ANTICIPATION_S};
 use crate::{DriverSettings, IdentifiedModel, SettingsError};
 
 /// The driver: perception, one controller, gear stimuli and the final human-limits stage.
@@ -19,6 +20,8 @@ pub struct Driver {
     /// The newest perception (before the delay): fallback for inputs that are not finite.
     newest: Perception,
     gear_stimuli: GearStimuli,
+    /// The desired speed as a person follows it (`None`: `comfort_shaping` off).
+    shaping: Option<ReferenceShaping>,
     controller: AnyController,
     stage: HumanLimits,
     /// How far ahead of the perceived instant the driver reads the desired speed \[s\].
@@ -34,6 +37,7 @@ pub struct DriverState {
     delay: PerceptionDelay,
     newest: Perception,
     gear_stimuli: GearStimuli,
+    shaping: Option<ShapingState>,
     pub(crate) controller: AnyControllerState,
     stage: HumanLimits,
     outputs: DriverOutputs,
@@ -98,7 +102,20 @@ impl Driver {
         );
         // The perceived preview is a reaction time old: read it that much further ahead.
         let reference_ahead_s = reaction_samples as f64 * ts + common.reference_lead_s;
+        let shaping = common.comfort_shaping.then(|| {
+            ReferenceShaping::new(ShapingLimits {
+                acceleration_mps2: common.comfort_acceleration_mps2,
+                deceleration_mps2: common.comfort_deceleration_mps2,
+                ramp_follow_limit_mps2: common.ramp_follow_limit_mps2,
+                visible_ahead_s: reaction_samples as f64 * ts
+                    + settings.acting_lead_s()
+                    + ANTICIPATION_S,
+                preview_step_s: common.preview_step_s,
+                sample_time_s: ts,
+            })
+        });
         Ok(Self {
+            shaping,
             delay: PerceptionDelay::new(reaction_samples),
             newest: Perception::default(),
             gear_stimuli,
@@ -130,6 +147,9 @@ impl Driver {
         self.delay.reset();
         self.newest = Perception::default();
         self.gear_stimuli.reset();
+        if let Some(shaping) = &mut self.shaping {
+            shaping.reset();
+        }
         self.controller.reset();
         self.stage.reset();
         self.outputs = AT_REST;
@@ -141,6 +161,7 @@ impl Driver {
             delay: self.delay.clone(),
             newest: self.newest,
             gear_stimuli: self.gear_stimuli.clone(),
+            shaping: self.shaping.as_ref().map(ReferenceShaping::snapshot),
             controller: self.controller.snapshot(),
             stage: self.stage.clone(),
             outputs: self.outputs,
@@ -170,6 +191,17 @@ impl Driver {
         stage.restore_motion(&state.stage)?;
         let mut gear_stimuli = self.gear_stimuli.clone();
         gear_stimuli.restore(&state.gear_stimuli)?;
+        let mut shaping = self.shaping.clone();
+        match (&mut shaping, &state.shaping) {
+            (Some(shaping), Some(saved)) => shaping.restore(saved)?,
+            (None, None) => {}
+            _ => {
+                return Err(
+                    "the state is of a driver with comfort_shaping set otherwise than this one's"
+                        .into(),
+                )
+            }
+        }
         // All or nothing, and last of the checks; the MPC keeps the solvers built for this driver.
         if !self.controller.restore(&state.controller)? {
             return Err(format!(
@@ -180,6 +212,7 @@ impl Driver {
         self.delay = delay;
         self.newest = state.newest;
         self.gear_stimuli = gear_stimuli;
+        self.shaping = shaping;
         self.stage = stage;
         self.outputs = state.outputs;
         Ok(())
@@ -189,7 +222,11 @@ impl Driver {
     /// until the next call. Allocates nothing.
     pub fn sample(&mut self, inputs: &DriverInputs) -> DriverOutputs {
         self.newest = Perception::from_inputs(inputs, &self.newest);
-        let seen = self.delay.push(self.newest);
+        let perceived = self.delay.push(self.newest);
+        let seen = match &mut self.shaping {
+            Some(shaping) => shaping.shape(&perceived),
+            None => perceived,
+        };
         let gear = self
             .gear_stimuli
             .update(seen.gear, self.outputs.accelerator_pedal_pct);

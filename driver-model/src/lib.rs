@@ -41,6 +41,7 @@ pub mod pedal_filter;
 pub mod perception;
 pub mod pid;
 pub mod ratio;
+pub mod reference_shaping;
 pub mod settings;
 
 pub use controllers::{

@@ -42,6 +42,16 @@ pub struct CommonSettings {
     pub tyre_radius_m: f64,
     /// Total ratio (gear x final drive) assumed below 1 m/s, where it cannot be measured [-].
     pub start_total_ratio: f64,
+    /// Whether the desired speed is shaped as a person would follow it (`reference_shaping`): steps at the
+    /// comfort limits and seen no earlier than the lead + 1 s, the trace's own ramps as given.
+    pub comfort_shaping: bool,
+    /// Comfort acceleration up to 25 km/h \[m/s²\]; less above, as VECTO's driver model.
+    pub comfort_acceleration_mps2: f64,
+    /// Comfort deceleration up to 50 km/h \[m/s²\]; less above, as VECTO's driver model.
+    pub comfort_deceleration_mps2: f64,
+    /// Ramps of the desired speed up to this steep are followed as given, steeper changes at the comfort
+    /// limits \[m/s²\].
+    pub ramp_follow_limit_mps2: f64,
 }
 
 impl CommonSettings {
@@ -59,6 +69,10 @@ impl CommonSettings {
         neutral_retry_wait_s: 1.0,
         tyre_radius_m: 0.492,
         start_total_ratio: 24.13,
+        comfort_shaping: true,
+        comfort_acceleration_mps2: 1.0,
+        comfort_deceleration_mps2: 1.0,
+        ramp_follow_limit_mps2: 3.0,
     };
 
     /// The farthest the preview reaches \[s\]: `PREVIEW_POINTS` x `preview_step_s`.
@@ -98,6 +112,14 @@ parameter_table!(CommonSettings, common, [
             "Dynamic tyre radius, to estimate the total ratio from engine speed and speed, {range}"),
         real(start_total_ratio, "start_total_ratio", 135, 1.0, 200.0, "1",
             "Total ratio (gear x final drive) assumed below 1 m/s, {range}"),
+        boolean(comfort_shaping, "comfort_shaping", 154,
+            "Follow steps of the desired speed at the comfort limits, seen no earlier than the lead + 1 s"),
+        real(comfort_acceleration_mps2, "comfort_acceleration", 155, 0.1, 5.0, "m/s2",
+            "Comfort acceleration up to 25 km/h (less above, as VECTO's driver), {range}"),
+        real(comfort_deceleration_mps2, "comfort_deceleration", 156, 0.1, 8.0, "m/s2",
+            "Comfort deceleration up to 50 km/h (less above, as VECTO's driver), {range}"),
+        real(ramp_follow_limit_mps2, "ramp_follow_limit", 157, 0.0, 20.0, "m/s2",
+            "Desired-speed ramps up to this steep are followed as given, steeper ones at the comfort limits, {range}"),
 ]);
 
 /// Every parameter of the driver: the common ones, then each controller's in the order of

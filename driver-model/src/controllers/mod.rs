@@ -93,6 +93,11 @@ pub trait ControllerSettings:
         None
     }
 
+    /// The controller's own lead \[s\] when it does not aim `reference_lead` ahead (the MPC's `mpc_lead`).
+    fn own_lead_s(&self) -> Option<f64> {
+        None
+    }
+
     /// Reports the conflicts between settings (each value is in its range already, see
     /// [`Conflicts::in_range`]).
     fn conflicts(&self, _conflicts: &mut Conflicts<'_>) {}

@@ -103,6 +103,14 @@ macro_rules! controllers {
                 }
             }
 
+            /// How far ahead the selected controller aims \[s\]: its own lead, or `reference_lead`.
+            pub fn acting_lead_s(&self) -> f64 {
+                let own = match self.controller {
+                    $(ControllerKind::$kind => self.$field.own_lead_s(),)+
+                };
+                own.unwrap_or(self.common.reference_lead_s)
+            }
+
             /// How far past the reference lead the selected controller reads the preview, and the FMU variable
             /// that sets it.
             pub(crate) fn preview_past_lead(&self) -> Option<(f64, &'static str)> {

@@ -1,6 +1,7 @@
 //! What a run and a suite leave behind: the trace CSV (fmpy's result layout), the metrics JSON, the PNG
 //! plot (desired and driven speed with the tolerance band, both pedals, gear, as in the thesis's figures),
 //! the suite's table and verdicts, and the Markdown report that links them.
+mod anticipation;
 mod plot;
 mod tables;
 
@@ -14,6 +15,7 @@ use crate::scenario::Roles;
 use drive_metrics::metrics::{MetricSettings, Metrics, Trace};
 use fmi_host::cosim::{ColumnKind, Recording, RunStats, ShortestReal};
 
+pub use anticipation::anticipation_section;
 pub use plot::{plot_comparison, plot_font, plot_recording, plot_run, PlotOptions, FONT_PATH};
 pub use tables::{
     band_check, calm_pedal_misses, full_accelerator_table, markdown_report, markdown_table,

@@ -564,6 +564,7 @@ pub fn markdown_report(
         let _ = writeln!(text, "- {line}");
     }
     text.push_str(&calm_pedal_misses(runs));
+    text.push_str(&super::anticipation_section(runs));
     for note in notes {
         let _ = writeln!(text, "\nNote: {note}");
     }

@@ -92,6 +92,10 @@ impl Default for MpcSettings {
 }
 
 impl ControllerSettings for MpcSettings {
+    fn own_lead_s(&self) -> Option<f64> {
+        Some(self.lead_s)
+    }
+
     fn conflicts(&self, conflicts: &mut Conflicts<'_>) {
         // The MPC needs something to aim at (checked whatever the controller, like every setting).
         if conflicts.in_range(&["mpc_speed_weight", "mpc_gas_weight", "mpc_brake_weight"])

@@ -80,8 +80,9 @@ pub fn run(
     Ok(())
 }
 
-/// Tunes every controller on the copy with the structured model, and the MPC also on a copy with the ARX
-/// model, all in parallel; keeps the MPC of the lower objective and its model.
+/// Tunes the PID and the PI + FF on the copy with the structured model, then the MPC, its reversals capped
+/// at [`tuning::REVERSALS_CAP_OF_PID`] times the tuned PID's on each cycle, on that copy and on one with the
+/// ARX model, in parallel; keeps the MPC of the lower objective and its model.
 fn tune(
     driver: &Path,
     vehicle: &Fmu,
@@ -90,19 +91,18 @@ fn tune(
     copy: &CalibratedDriver,
     progress: &(dyn Fn(Progress<'_>) + Sync),
 ) -> Result<(), CalibrationError> {
-    let tunables = tuning::tunables();
-    let mpc: Vec<tuning::Tunable> = tunables
-        .iter()
-        .filter(|t| t.setup.name == "mpc")
-        .cloned()
-        .collect();
+    let (mut mpc, others): (Vec<tuning::Tunable>, Vec<tuning::Tunable>) = tuning::tunables()
+        .into_iter()
+        .partition(|t| t.setup.name == "mpc");
+    let evaluations = |tunables: &[tuning::Tunable]| -> usize {
+        tunables
+            .iter()
+            .map(|t| tuning::evaluations(t, tuning.iterations) as usize)
+            .sum()
+    };
     progress(Progress::Stage {
         name: "tuning",
-        steps: tunables
-            .iter()
-            .chain(&mpc)
-            .map(|t| tuning::evaluations(t, tuning.iterations) as usize)
-            .sum(),
+        steps: evaluations(&others) + 2 * evaluations(&mpc),
     });
     let structured = ClosedLoop::new(
         holdout::loaded_copy(&copy.fmu)?,
@@ -119,23 +119,37 @@ fn tune(
         calibration.interface.clone(),
     );
     let step = || progress(Progress::Step("evaluation"));
-    let (all, arx_mpc) = rayon::join(
-        || tuning::tune(&structured, &tunables, tuning, &step),
+    let mut tuned = tuning::tune(&structured, &others, tuning, &step)?;
+    if let (Some(pid), Some(pid_tuned)) = (
+        others.iter().find(|t| t.setup.name == "pid"),
+        tuned.iter().find(|t| t.controller == "pid"),
+    ) {
+        let caps = tuning::reversal_caps(&structured, pid, pid_tuned, tuning)?;
+        for tunable in &mut mpc {
+            tunable.reversal_caps_per_km = Some(caps.clone());
+        }
+        calibration.mpc_reversal_caps_per_km = Some(caps);
+    }
+    let (structured_mpc, arx_mpc) = rayon::join(
+        || tuning::tune(&structured, &mpc, tuning, &step),
         || tuning::tune(&arx, &mpc, tuning, &step),
     );
-    let mut tuned = all?;
-    let arx_mpc = arx_mpc?;
+    let structured_mpc = structured_mpc?.into_iter().next();
+    let arx_mpc = arx_mpc?.into_iter().next();
     calibration.mpc_model = MpcModel::Structured;
-    if let (Some(arx_best), Some(index)) = (
-        arx_mpc.into_iter().next(),
-        tuned.iter().position(|t| t.controller == "mpc"),
-    ) {
-        if arx_best.objective < tuned[index].objective {
+    match (structured_mpc, arx_mpc) {
+        (Some(structured_best), Some(arx_best))
+            if arx_best.objective < structured_best.objective =>
+        {
             calibration.mpc_model = MpcModel::Arx;
-            calibration.mpc_alternative = Some(std::mem::replace(&mut tuned[index], arx_best));
-        } else {
-            calibration.mpc_alternative = Some(arx_best);
+            calibration.mpc_alternative = Some(structured_best);
+            tuned.push(arx_best);
         }
+        (Some(structured_best), arx_best) => {
+            calibration.mpc_alternative = arx_best;
+            tuned.push(structured_best);
+        }
+        (None, _) => {}
     }
     calibration.tuned = tuned;
     Ok(())

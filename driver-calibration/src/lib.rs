@@ -135,6 +135,8 @@ pub struct Calibration {
     pub mpc_model: driver_stage::MpcModel,
     /// The MPC tuned on the other model (not shipped), for the report.
     pub mpc_alternative: Option<tuning::Tuned>,
+    /// The MPC's pedal-reversal cap on each calibration cycle \[1/km\] (from the tuned PID's), for the report.
+    pub mpc_reversal_caps_per_km: Option<Vec<f64>>,
     /// The model's speed over each experiment.
     pub simulated: Vec<Vec<f64>>,
     /// The fit table.
@@ -308,6 +310,7 @@ pub fn calibrate(
         arx_model: arx,
         mpc_model: driver_stage::MpcModel::Structured,
         mpc_alternative: None,
+        mpc_reversal_caps_per_km: None,
         calibrated_driver: None,
         before_after: None,
         tuned: Vec::new(),

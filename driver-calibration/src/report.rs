@@ -633,12 +633,21 @@ fn tuning_section(text: &mut String, calibration: &Calibration) {
     let _ = writeln!(
         text,
         "\n## Tuning on the calibration cycles\n\nEach controller's knobs were searched by Nelder-Mead \
-         (argmin) from the shipped values, on the calibration cycles (none of them held out below), all \
-         controllers in parallel. The objective is the mean over the cycles of RMSSE [km/h] + 0.05 per % \
-         of |IWR| beyond 2 % + 0.003 per pedal reversal per km beyond 60 + 0.02 per accelerator reversal in \
-         the worst 10 s beyond 4 + 0.05 per band violation (`tuning::ObjectiveWeights`).\n\n\
+         (argmin) from the shipped values, on the calibration cycles (none of them held out below): the PID \
+         and the PI + FF in parallel, then the MPC. The objective is the mean over the cycles of RMSSE \
+         [km/h] + 0.05 per % of |IWR| beyond 2 % + 0.003 per pedal reversal per km beyond 60 + 0.02 per \
+         accelerator reversal in the worst 10 s beyond 4 + 0.05 per band violation, and for the MPC 0.03 \
+         per reversal per km beyond 1.2 times the tuned PID's on the same cycle (`tuning::ObjectiveWeights`, \
+         `tuning::REVERSALS_CAP_OF_PID`){}.\n\n\
          | controller | parameter | shipped | tuned | objective shipped -> tuned | evaluations |\n\
-         |---|---|---:|---:|---|---:|"
+         |---|---|---:|---:|---|---:|",
+        calibration
+            .mpc_reversal_caps_per_km
+            .as_ref()
+            .map_or(String::new(), |caps| {
+                let caps: Vec<String> = caps.iter().map(|c| format!("{c:.0}")).collect();
+                format!(": caps {} per km", caps.join(", "))
+            })
     );
     for tuned in &calibration.tuned {
         for (i, ((name, value), (_, start))) in

@@ -46,7 +46,15 @@ pub struct Tunable {
     pub setup: DriverSetup,
     /// The knobs.
     pub knobs: Vec<Knob>,
+    /// Pedal reversals per km beyond which each calibration cycle (in the order of
+    /// [`TuningOptions::spans`]) costs [`ObjectiveWeights::per_reversal_beyond_cap`] more: for the MPC,
+    /// [`REVERSALS_CAP_OF_PID`] times the tuned PID's on that cycle (`None`: no cap).
+    pub reversal_caps_per_km: Option<Vec<f64>>,
 }
+
+/// The MPC may reverse its pedals at most this many times as often as the tuned PID on the same cycle (issue
+/// 13's target): beyond it each reversal per km costs [`ObjectiveWeights::per_reversal_beyond_cap`].
+pub const REVERSALS_CAP_OF_PID: f64 = 1.2;
 
 const fn log(name: &'static str) -> Knob {
     Knob {
@@ -82,6 +90,7 @@ pub fn tunables() -> Vec<Tunable> {
         .map(|setup| Tunable {
             knobs: knobs(&setup.name),
             setup,
+            reversal_caps_per_km: None,
         })
         .collect()
 }
@@ -104,11 +113,14 @@ pub struct ObjectiveWeights {
     pub pumping_free: f64,
     /// Per excursion out of the ±2 km/h, ±1 s band.
     pub per_band_violation: f64,
+    /// Per pedal reversal per km beyond a controller's cap ([`Tunable::reversal_caps_per_km`]): steep, so
+    /// that the cap is a limit rather than a preference.
+    pub per_reversal_beyond_cap: f64,
 }
 
 impl Default for ObjectiveWeights {
     /// Beyond a person's count, 10 reversals/km fewer are worth 0.03 km/h of RMSSE; one band violation
-    /// 0.05 km/h.
+    /// 0.05 km/h; beyond a cap, 10 reversals/km are worth 0.3 km/h.
     fn default() -> Self {
         Self {
             per_iwr_pct: 0.05,
@@ -118,13 +130,20 @@ impl Default for ObjectiveWeights {
             per_pumping: 0.02,
             pumping_free: 4.0,
             per_band_violation: 0.05,
+            per_reversal_beyond_cap: 0.03,
         }
     }
 }
 
 impl ObjectiveWeights {
-    /// The cost of one run's figures.
-    pub fn cost(&self, row: &TableRow) -> f64 {
+    /// The cost of one run's figures, with the controller's reversal cap on that cycle.
+    pub fn cost(&self, row: &TableRow, reversal_cap_per_km: Option<f64>) -> f64 {
+        let reversals_per_km = row.reversals_per_km.unwrap_or(0.0);
+        let beyond_cap = reversal_cap_per_km.map_or(0.0, |cap| (reversals_per_km - cap).max(0.0));
+        self.uncapped_cost(row) + self.per_reversal_beyond_cap * beyond_cap
+    }
+
+    fn uncapped_cost(&self, row: &TableRow) -> f64 {
         let iwr = row
             .iwr_pct
             .map_or(0.0, |v| (v.abs() - self.iwr_free_pct).max(0.0));
@@ -222,9 +241,18 @@ impl Search<'_> {
             .options
             .spans
             .par_iter()
-            .map(|span| {
+            .enumerate()
+            .map(|(index, span)| {
                 let run = self.closed_loop.run(span, &setup)?;
-                Ok(self.options.weights.cost(&TableRow::of(span, &setup, &run)))
+                let cap = self
+                    .tunable
+                    .reversal_caps_per_km
+                    .as_ref()
+                    .and_then(|caps| caps.get(index).copied());
+                Ok(self
+                    .options
+                    .weights
+                    .cost(&TableRow::of(span, &setup, &run), cap))
             })
             .collect();
         let costs = costs?;
@@ -280,6 +308,31 @@ pub fn tune(
     tunables
         .par_iter()
         .map(|tunable| tune_one(closed_loop, tunable, options, step))
+        .collect()
+}
+
+/// The reversal caps of `capped` on each calibration cycle: [`REVERSALS_CAP_OF_PID`] times what `reference`
+/// (the tuned PID, with its tuned values) makes there.
+pub fn reversal_caps(
+    closed_loop: &ClosedLoop,
+    reference: &Tunable,
+    tuned: &Tuned,
+    options: &TuningOptions,
+) -> Result<Vec<f64>, CalibrationError> {
+    let mut setup = reference.setup.clone();
+    for (name, value) in &tuned.values {
+        setup = setup.with(name, ParameterValue::Real(*value));
+    }
+    options
+        .spans
+        .par_iter()
+        .map(|span| {
+            let run = closed_loop.run(span, &setup)?;
+            let reversals_per_km = TableRow::of(span, &setup, &run)
+                .reversals_per_km
+                .unwrap_or(0.0);
+            Ok(REVERSALS_CAP_OF_PID * reversals_per_km)
+        })
         .collect()
 }
 
@@ -419,11 +472,15 @@ mod tests {
     fn the_objective_charges_only_what_is_beyond_a_persons_figures() {
         let w = ObjectiveWeights::default();
         // Within the free allowances only the RMSSE counts.
-        assert_eq!(w.cost(&row(0.5, -2.0, 60.0, 4, 0)), 0.5);
+        assert_eq!(w.cost(&row(0.5, -2.0, 60.0, 4, 0), None), 0.5);
         // 3 % of IWR beyond the free 2 %, 40 reversals/km beyond 60, 6 pumps beyond 4, two violations.
-        let cost = w.cost(&row(0.5, 5.0, 100.0, 10, 2));
+        let cost = w.cost(&row(0.5, 5.0, 100.0, 10, 2), None);
         let want = 0.5 + 0.05 * 3.0 + 0.003 * 40.0 + 0.02 * 6.0 + 0.05 * 2.0;
         assert!((cost - want).abs() < 1e-12, "{cost} vs {want}");
+        // A cap of 90 reversals/km charges the 10 beyond it on top; a cap above them charges nothing more.
+        let capped = w.cost(&row(0.5, 5.0, 100.0, 10, 2), Some(90.0));
+        assert!((capped - want - 0.03 * 10.0).abs() < 1e-12, "{capped}");
+        assert_eq!(w.cost(&row(0.5, 5.0, 100.0, 10, 2), Some(120.0)), cost);
     }
 
     #[test]

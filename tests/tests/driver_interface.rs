@@ -211,6 +211,11 @@ fn a_clamped_preview_point_still_means_not_given() {
 fn every_driver_log_line_carries_the_simulation_time() {
     let fmu = driver();
     let mut instance = fmu.instantiate("timed", false, true).expect("instantiate");
+    // Raw steps of the desired speed, so that the foot moves within the 3 s run (the reference shaping
+    // would follow them at 1 m/s²); the log lines are what is checked.
+    instance
+        .set_boolean_by_name("comfort_shaping", false)
+        .expect("comfort_shaping");
     initialise(&mut instance).expect("initialised");
     // Pull away, then brake: the foot moves at samples the outputs show, and each move is a logged event.
     let names = ["None", "Accelerator", "Brake", "Moving"];

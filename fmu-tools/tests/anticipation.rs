@@ -7,8 +7,7 @@ mod cosim_support;
 
 use driver_model::reference_shaping::{ShapingLimits, ANTICIPATION_S};
 use driver_model::DriverSettings;
-use fmu_tools::scenario::{default_controllers, FmuCache, RunOverrides, Scenario, ScenarioContext};
-use fmu_tools::suite::{metric_settings, run_metrics};
+use fmu_tools::scenario::default_controllers;
 use rayon::prelude::*;
 
 /// The mean acceleration of a step's response, from 10 to 90 % of it, may pass the comfort limit by this
@@ -32,26 +31,12 @@ struct StepFigures {
 }
 
 fn run(name: &str, controller: &str) -> StepFigures {
-    let path = cosim_support::repo_root().join(format!("tools/scenarios/{name}.toml"));
-    let scenario = Scenario::from_file(&path).expect("scenario");
-    let context = ScenarioContext::discover(Some(cosim_support::fmu_dir()));
-    let prepared = scenario
-        .prepare(
-            &context,
-            &FmuCache::default(),
-            Some(controller),
-            &RunOverrides::default(),
-        )
-        .expect("prepare");
-    let settings = metric_settings(&prepared.vehicle_parameters);
-    let (roles, metrics_from_s) = (prepared.roles.clone(), prepared.metrics_from_s);
-    let result = prepared.cosimulation.run().expect("the run starts");
+    let (result, metrics) = cosim_support::run_scenario(name, controller);
     assert!(
         result.outcome.is_completed(),
         "{name}/{controller}: {}",
         result.outcome
     );
-    let (_, metrics) = run_metrics(&result.recording, &roles, &settings, metrics_from_s);
     let metrics = metrics.expect("metrics");
     StepFigures {
         label: format!("{name}/{controller}"),

@@ -9,8 +9,7 @@ mod cosim_support;
 use std::sync::OnceLock;
 
 use fmi_host::cosim::{Outcome, RunResult};
-use fmu_tools::scenario::{default_controllers, FmuCache, RunOverrides, Scenario, ScenarioContext};
-use fmu_tools::suite::{metric_settings, run_metrics};
+use fmu_tools::scenario::default_controllers;
 use rayon::prelude::*;
 
 const KMH_PER_MPS: f64 = 3.6;
@@ -106,21 +105,7 @@ impl Run {
 }
 
 fn run(name: &str, controller: &str) -> Run {
-    let path = cosim_support::repo_root().join(format!("tools/scenarios/{name}.toml"));
-    let scenario = Scenario::from_file(&path).expect("scenario");
-    let context = ScenarioContext::discover(Some(cosim_support::fmu_dir()));
-    let prepared = scenario
-        .prepare(
-            &context,
-            &FmuCache::default(),
-            Some(controller),
-            &RunOverrides::default(),
-        )
-        .expect("prepare");
-    let settings = metric_settings(&prepared.vehicle_parameters);
-    let (roles, metrics_from_s) = (prepared.roles.clone(), prepared.metrics_from_s);
-    let result = prepared.cosimulation.run().expect("the run starts");
-    let (_, metrics) = run_metrics(&result.recording, &roles, &settings, metrics_from_s);
+    let (result, metrics) = cosim_support::run_scenario(name, controller);
     Run {
         label: format!("{name}/{controller}"),
         rmsse_kmh: metrics.ok().map(|m| m.rmsse_kmh),

@@ -70,13 +70,7 @@ pub fn anticipation_section(runs: &[RunSummary]) -> String {
             ));
         }
     }
-    let list = |items: &[String]| {
-        if items.is_empty() {
-            "none".to_string()
-        } else {
-            items.join("; ")
-        }
-    };
+    let list = super::listed;
     let mut text = String::new();
     let _ = writeln!(
         text,

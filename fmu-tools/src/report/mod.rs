@@ -30,6 +30,15 @@ pub const IWR_BAND_PCT: (f64, f64) = (-2.0, 4.0);
 /// Pedal pumping target: at most this many reversals beyond 2 % of travel in any 10 s, per pedal (issue 12).
 pub const PUMPING_LIMIT_PER_WINDOW: usize = 4;
 
+/// The items joined with "; ", or "none": a line of the report's lists of runs that miss a target.
+fn listed(items: &[String]) -> String {
+    if items.is_empty() {
+        "none".to_string()
+    } else {
+        items.join("; ")
+    }
+}
+
 /// km/h per m/s.
 const KMH_PER_MPS: f64 = 3.6;
 

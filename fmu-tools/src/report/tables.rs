@@ -481,13 +481,7 @@ pub fn calm_pedal_misses(runs: &[RunSummary]) -> String {
             ));
         }
     }
-    let list = |items: &[String]| {
-        if items.is_empty() {
-            "none".to_string()
-        } else {
-            items.join("; ")
-        }
-    };
+    let list = super::listed;
     let mut text = String::new();
     let _ = writeln!(
         text,

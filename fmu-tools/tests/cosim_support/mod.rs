@@ -55,6 +55,35 @@ pub fn context() -> ScenarioContext {
     }
 }
 
+/// A suite scenario of `tools/scenarios` (`name` without `.toml`) run with `controller` as the suite runs it,
+/// with its drive-quality metrics (an error when they cannot be computed).
+pub fn run_scenario(
+    name: &str,
+    controller: &str,
+) -> (
+    fmi_host::cosim::RunResult,
+    Result<drive_metrics::metrics::Metrics, String>,
+) {
+    use fmu_tools::scenario::{FmuCache, RunOverrides, Scenario};
+    let path = repo_root().join(format!("tools/scenarios/{name}.toml"));
+    let scenario = Scenario::from_file(&path).expect("scenario");
+    let context = ScenarioContext::discover(Some(fmu_dir()));
+    let prepared = scenario
+        .prepare(
+            &context,
+            &FmuCache::default(),
+            Some(controller),
+            &RunOverrides::default(),
+        )
+        .expect("prepare");
+    let settings = fmu_tools::suite::metric_settings(&prepared.vehicle_parameters);
+    let (roles, metrics_from_s) = (prepared.roles.clone(), prepared.metrics_from_s);
+    let result = prepared.cosimulation.run().expect("the run starts");
+    let (_, metrics) =
+        fmu_tools::suite::run_metrics(&result.recording, &roles, &settings, metrics_from_s);
+    (result, metrics)
+}
+
 /// The C fixture (dx/dt = -k x + u, see tests/fixtures/test_dahlquist), compiled, packaged and loaded; the
 /// folder holds the .fmu and must outlive the FMU's use.
 pub struct Fixture {

@@ -291,10 +291,7 @@ pub fn calibrate(
 
     let mut calibration = Calibration {
         command: options.command.clone(),
-        fmu_file: options.fmu.file_name().map_or_else(
-            || options.fmu.display().to_string(),
-            |n| n.to_string_lossy().into_owned(),
-        ),
+        fmu_file: file_name(&options.fmu),
         interface: rig.interface,
         sample_time_s: ts,
         step_s: rig.step_s,
@@ -319,6 +316,14 @@ pub fn calibrate(
         driver_stage::run(driver, options, &mut calibration, progress)?;
     }
     Ok(calibration)
+}
+
+/// The file name of `path` (the whole path when it has none), as the reports name the FMU.
+fn file_name(path: &std::path::Path) -> String {
+    path.file_name().map_or_else(
+        || path.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }
 
 /// The ARX model as a model file of its own: described, with the structured model's provenance and its own

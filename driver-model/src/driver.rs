@@ -103,16 +103,9 @@ impl Driver {
         // The perceived preview is a reaction time old: read it that much further ahead.
         let reference_ahead_s = reaction_samples as f64 * ts + common.reference_lead_s;
         let shaping = common.comfort_shaping.then(|| {
-            ReferenceShaping::new(ShapingLimits {
-                acceleration_mps2: common.comfort_acceleration_mps2,
-                deceleration_mps2: common.comfort_deceleration_mps2,
-                ramp_follow_limit_mps2: common.ramp_follow_limit_mps2,
-                visible_ahead_s: reaction_samples as f64 * ts
-                    + settings.acting_lead_s()
-                    + ANTICIPATION_S,
-                preview_step_s: common.preview_step_s,
-                sample_time_s: ts,
-            })
+            let visible_ahead_s =
+                reaction_samples as f64 * ts + settings.acting_lead_s() + ANTICIPATION_S;
+            ReferenceShaping::new(ShapingLimits::of(common, visible_ahead_s))
         });
         Ok(Self {
             shaping,

@@ -15,6 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::io::PREVIEW_POINTS;
 use crate::perception::Perception;
+use crate::CommonSettings;
 
 /// How much earlier than its lead a controller may see a step coming \[s\]: the drive-quality band's time
 /// tolerance (a speed within 2 km/h of the desired speed 1 s earlier or later counts as on the trace).
@@ -77,6 +78,18 @@ fn vecto_shape(shape: &[f64; 5], speed_mps: f64) -> f64 {
 }
 
 impl ShapingLimits {
+    /// The limits `common` sets, for a driver that sees a step `visible_ahead_s` ahead of what it perceives.
+    pub fn of(common: &CommonSettings, visible_ahead_s: f64) -> Self {
+        Self {
+            acceleration_mps2: common.comfort_acceleration_mps2,
+            deceleration_mps2: common.comfort_deceleration_mps2,
+            ramp_follow_limit_mps2: common.ramp_follow_limit_mps2,
+            visible_ahead_s,
+            preview_step_s: common.preview_step_s,
+            sample_time_s: common.sample_time_s,
+        }
+    }
+
     /// Comfort acceleration at this speed \[m/s²\].
     pub fn acceleration_at(&self, speed_mps: f64) -> f64 {
         self.acceleration_mps2 * vecto_shape(&VECTO_ACCELERATION_SHAPE, speed_mps)

@@ -7,6 +7,7 @@ mod cosim_support;
 
 use driver_model::reference_shaping::{ShapingLimits, ANTICIPATION_S};
 use driver_model::DriverSettings;
+use fmu_tools::report::default_lead_s;
 use fmu_tools::scenario::default_controllers;
 use rayon::prelude::*;
 
@@ -61,17 +62,6 @@ fn run(name: &str, controller: &str) -> StepFigures {
     }
 }
 
-/// The lead the controller aims with at the FMU's defaults [s] (the MPC's `mpc_lead`, else `reference_lead`).
-fn lead_s(controller: &str) -> f64 {
-    let mut settings = DriverSettings::DEFAULT;
-    settings.controller = if controller == "mpc" {
-        driver_model::ControllerKind::Mpc
-    } else {
-        driver_model::ControllerKind::Pid
-    };
-    settings.acting_lead_s()
-}
-
 fn every_controller_on(scenarios: &[&str]) -> Vec<(String, StepFigures)> {
     let runs: Vec<(&str, String)> = scenarios
         .iter()
@@ -87,7 +77,7 @@ fn no_controller_acts_on_a_step_earlier_than_its_lead_and_the_bands_tolerance() 
     let sample_s = DriverSettings::DEFAULT.common.sample_time_s;
     let mut early = Vec::new();
     for (controller, figures) in every_controller_on(&["anticipation_50kmh", "step_test"]) {
-        let allowed_s = lead_s(&controller) + ANTICIPATION_S;
+        let allowed_s = default_lead_s(&controller) + ANTICIPATION_S;
         assert!(
             !figures.first_actions_s.is_empty(),
             "{}: no step found",
@@ -109,14 +99,8 @@ fn no_controller_acts_on_a_step_earlier_than_its_lead_and_the_bands_tolerance() 
 #[test]
 fn a_step_is_followed_at_the_comfort_limits_not_beyond() {
     let common = DriverSettings::DEFAULT.common;
-    let limits = ShapingLimits {
-        acceleration_mps2: common.comfort_acceleration_mps2,
-        deceleration_mps2: common.comfort_deceleration_mps2,
-        ramp_follow_limit_mps2: common.ramp_follow_limit_mps2,
-        visible_ahead_s: 0.0,
-        preview_step_s: common.preview_step_s,
-        sample_time_s: common.sample_time_s,
-    };
+    // Only the comfort limits are read here, not how far ahead a step is seen.
+    let limits = ShapingLimits::of(&common, 0.0);
     let mut beyond = Vec::new();
     for (_, figures) in every_controller_on(&["anticipation_50kmh", "step_test"]) {
         for step in &figures.rises {

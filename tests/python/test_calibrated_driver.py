@@ -4,11 +4,8 @@ after instantiation, the MPC drives on the identified model under fmpy, and fmpy
 calibration.json was edited after the copy was made."""
 
 import json
-import shutil
 import subprocess
-import sys
 import zipfile
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +15,7 @@ from fmpy.validation import validate_fmu
 
 from conftest import REPO_ROOT, fmu_path
 from test_reference_fmus import fmu_tools
+from fmu_checks import fmutool_check_output
 
 
 @pytest.fixture(scope="module")
@@ -43,12 +41,7 @@ def test_fmpy_validate_reports_no_problem(calibrated):
 
 def test_fmutool_check_passes(calibrated, tmp_path):
     copy, _ = calibrated
-    fmutool = shutil.which("fmutool") or shutil.which("fmutool", path=str(Path(sys.executable).parent))
-    assert fmutool, "fmutool (fmu-manipulation-toolbox) is not installed"
-    result = subprocess.run([fmutool, "-input", str(copy), "-check"], capture_output=True, text=True,
-                            cwd=tmp_path, timeout=300)
-    output = result.stdout + result.stderr
-    assert result.returncode == 0, output
+    output = fmutool_check_output(copy, tmp_path)
     assert "No semantic error" in output and "ERROR" not in output, output
 
 

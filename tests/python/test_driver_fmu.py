@@ -4,9 +4,6 @@ speed (the items of its `controller` enumeration: PID, PI + feed-forward, MPC)."
 
 import json
 import os
-import shutil
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -17,6 +14,7 @@ from fmpy.validation import validate_fmu
 from conftest import REPO_ROOT, fmu_path
 from cosim_loop import THESIS_STEPS, cosimulate, read_cycle, thesis_step_test
 from drive_figures import foot_transfer_gaps_s, largest_pedal_rates, step_figures, summary
+from fmu_checks import fmutool_check_output
 
 
 def controller_items():
@@ -58,12 +56,8 @@ def test_fmpy_validate_reports_no_problem(driver_fmu):
 
 
 def test_fmutool_check_passes(driver_fmu, tmp_path):
-    fmutool = shutil.which("fmutool") or shutil.which("fmutool", path=str(Path(sys.executable).parent))
-    assert fmutool
-    result = subprocess.run([fmutool, "-input", str(driver_fmu), "-check"], capture_output=True, text=True,
-                            cwd=tmp_path, timeout=300)
-    output = result.stdout + result.stderr
-    assert result.returncode == 0 and "No semantic error" in output and "ERROR" not in output, output
+    output = fmutool_check_output(driver_fmu, tmp_path)
+    assert "No semantic error" in output and "ERROR" not in output, output
 
 
 RUNS = {}

@@ -3,10 +3,6 @@ fmpy and by the FMU Manipulation Toolbox, their interfaces, and a short open-loo
 to a stop) that only checks the vehicle moves, stops and stays physical. These vehicles are fixtures for
 calibrating a driver to an unseen vehicle, so nothing here judges how well a driver tracks on them."""
 
-import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +10,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from conftest import fmu_path
+from fmu_checks import fmutool_check_output
 
 # Per vehicle: the accelerator and brake inputs and their full scale, the speed output and its factor to m/s,
 # the variables that must (and must not) be there with their causality.
@@ -55,13 +52,7 @@ def test_fmpy_validate_reports_no_problem(vehicle):
 
 def test_fmutool_check_passes(vehicle, tmp_path):
     _, fmu = vehicle
-    # The tool sits next to this interpreter in the virtual environment, which need not be on PATH.
-    fmutool = shutil.which("fmutool") or shutil.which("fmutool", path=str(Path(sys.executable).parent))
-    assert fmutool, "fmutool (fmu-manipulation-toolbox) is not installed"
-    result = subprocess.run([fmutool, "-input", str(fmu), "-check"], capture_output=True, text=True,
-                            cwd=tmp_path, timeout=300)
-    output = result.stdout + result.stderr
-    assert result.returncode == 0, output
+    output = fmutool_check_output(fmu, tmp_path)
     assert "seems to be compliant with FMI-2.0" in output, output
     assert "No semantic error" in output, output
     assert "ERROR" not in output, output

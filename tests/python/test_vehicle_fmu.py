@@ -1,15 +1,13 @@
 """The vehicle FMU under fmpy: validation, independence of the communication step, several instances."""
 
-import shutil
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi2 import FMU2Slave
 from fmpy.validation import validate_fmu
+
+from fmu_checks import fmutool_check_output
 
 STOP_TIME_S = 600.0
 
@@ -48,13 +46,7 @@ def test_fmpy_validate_reports_no_problem(vehicle_fmu):
 
 
 def test_fmutool_check_passes(vehicle_fmu, tmp_path):
-    # The tool sits next to this interpreter in the virtual environment, which need not be on PATH.
-    fmutool = shutil.which("fmutool") or shutil.which("fmutool", path=str(Path(sys.executable).parent))
-    assert fmutool, "fmutool (fmu-manipulation-toolbox) is not installed"
-    result = subprocess.run([fmutool, "-input", str(vehicle_fmu), "-check"], capture_output=True, text=True,
-                            cwd=tmp_path, timeout=300)
-    output = result.stdout + result.stderr
-    assert result.returncode == 0, output
+    output = fmutool_check_output(vehicle_fmu, tmp_path)
     assert "seems to be compliant with FMI-2.0" in output, output
     assert "No semantic error" in output, output
     assert "ERROR" not in output, output

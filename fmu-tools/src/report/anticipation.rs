@@ -9,9 +9,9 @@ use driver_model::{ControllerKind, DriverSettings};
 
 use super::RunSummary;
 
-/// The lead a controller of the suite aims with at the driver's defaults \[s\]: the MPC's `mpc_lead`, every
-/// other controller's `reference_lead` (the suite's scenarios set neither).
-fn default_lead_s(controller: &str) -> f64 {
+/// The lead a controller of the suite (an item or a variant, `pi_ff_human`) aims with at the driver's defaults
+/// \[s\]: the MPC's `mpc_lead`, every other controller's `reference_lead` (the suite's scenarios set neither).
+pub fn default_lead_s(controller: &str) -> f64 {
     let mut settings = DriverSettings::DEFAULT;
     if let Some(kind) = ControllerKind::ALL.into_iter().find(|k| {
         k.name() == controller

@@ -15,7 +15,7 @@ use crate::scenario::Roles;
 use drive_metrics::metrics::{MetricSettings, Metrics, Trace};
 use fmi_host::cosim::{ColumnKind, Recording, RunStats, ShortestReal};
 
-pub use anticipation::anticipation_section;
+pub use anticipation::{anticipation_section, default_lead_s};
 pub use plot::{plot_comparison, plot_font, plot_recording, plot_run, PlotOptions, FONT_PATH};
 pub use tables::{
     band_check, calm_pedal_misses, full_accelerator_table, markdown_report, markdown_table,

@@ -44,6 +44,7 @@ use fmi_host::fmu::{Fmu, FmuArchive};
 use fmi_host::model_description::{Causality, VariableType};
 
 use crate::interface::{Connected, Interface, InterfaceMap};
+use crate::remote::LoopSources;
 use crate::rig::{communication_step_s, failure, Held};
 use crate::CalibrationError;
 
@@ -158,6 +159,8 @@ pub struct ClosedLoop {
     pub interface: Interface,
     /// How the signals cross.
     pub exchange: Exchange,
+    /// The files the closed loop was made of, for a run on another machine (`--dask`); `None`: here only.
+    pub sources: Option<LoopSources>,
 }
 
 /// One closed-loop run's results.
@@ -233,7 +236,14 @@ impl ClosedLoop {
             vehicle,
             interface,
             exchange: Exchange::default(),
+            sources: None,
         }
+    }
+
+    /// `self`, runnable on Dask workers from `sources`.
+    pub fn with_sources(mut self, sources: LoopSources) -> Self {
+        self.sources = Some(sources);
+        self
     }
 
     /// Opens and loads both FMUs and resolves `map` against the vehicle.

@@ -3,6 +3,7 @@
 //! copy compared with the shipped driver on the held-out cycles.
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Instant;
 
 use fmi_host::fmu::{Fmu, FmuArchive};
@@ -10,6 +11,8 @@ use serde::Serialize;
 
 use crate::calibrated_driver::{calibrated_driver, CalibratedDriver};
 use crate::closed_loop::ClosedLoop;
+use crate::interface::InterfaceMap;
+use crate::remote::LoopSources;
 use crate::{holdout, tuning, CalibrateOptions, Calibration, CalibrationError, Progress};
 
 /// The model the calibrated MPC predicts with: the one whose tuned MPC drives the calibration cycles better.
@@ -48,13 +51,26 @@ pub fn run(
         .map_err(|e| CalibrationError::Fmu(e.to_string()))?;
     if let Some(tuning) = &options.tuning {
         let started = Instant::now();
-        tune(driver, &vehicle, tuning, calibration, &copy, progress)?;
+        tune(
+            driver,
+            &vehicle,
+            options,
+            tuning,
+            calibration,
+            &copy,
+            progress,
+        )?;
         copy = calibrated_driver(driver, &calibration.driver_calibration())?;
         let seconds = started.elapsed().as_secs_f64();
         progress(Progress::Done(seconds));
-        calibration
-            .timings
-            .push(("tuning (every controller in parallel)".into(), seconds));
+        let where_ = tuning.dask.as_ref().map_or_else(
+            || "this machine's cores".to_string(),
+            |target| format!("the Dask cluster at {}", target.address),
+        );
+        calibration.timings.push((
+            format!("tuning (every controller in parallel, on {where_})"),
+            seconds,
+        ));
     }
     if !options.holdout.is_empty() {
         let started = Instant::now();
@@ -86,6 +102,7 @@ pub fn run(
 fn tune(
     driver: &Path,
     vehicle: &Fmu,
+    options: &CalibrateOptions,
     tuning: &tuning::TuningOptions,
     calibration: &mut Calibration,
     copy: &CalibratedDriver,
@@ -104,20 +121,30 @@ fn tune(
         name: "tuning",
         steps: evaluations(&others) + 2 * evaluations(&mpc),
     });
-    let structured = ClosedLoop::new(
-        holdout::loaded_copy(&copy.fmu)?,
-        "calibrated Driver.fmu",
-        vehicle.clone(),
-        calibration.interface.clone(),
-    );
+    let map = match &options.interface {
+        Some(path) => InterfaceMap::load(path)?,
+        None => InterfaceMap::default(),
+    };
+    let closed_loop = |archive: Vec<u8>, name: &str| -> Result<ClosedLoop, CalibrationError> {
+        let loop_ = ClosedLoop::new(
+            holdout::loaded_copy(&archive)?,
+            name,
+            vehicle.clone(),
+            calibration.interface.clone(),
+        );
+        Ok(loop_.with_sources(LoopSources {
+            driver_archive: Arc::new(archive),
+            vehicle: options.fmu.clone(),
+            map: map.clone(),
+        }))
+    };
+    let structured = closed_loop(copy.fmu.clone(), "calibrated Driver.fmu")?;
     let mut with_arx = calibration.driver_calibration();
     with_arx.prediction_model = calibration.arx_model.clone();
-    let arx = ClosedLoop::new(
-        holdout::loaded_copy(&calibrated_driver(driver, &with_arx)?.fmu)?,
+    let arx = closed_loop(
+        calibrated_driver(driver, &with_arx)?.fmu,
         "calibrated Driver.fmu (ARX model)",
-        vehicle.clone(),
-        calibration.interface.clone(),
-    );
+    )?;
     let step = || progress(Progress::Step("evaluation"));
     let mut tuned = tuning::tune(&structured, &others, tuning, &step)?;
     if let (Some(pid), Some(pid_tuned)) = (

@@ -39,6 +39,9 @@ pub enum CalibrationError {
     /// The output folder cannot be written.
     #[error("the output folder: {0}")]
     Output(String),
+    /// The Dask cluster the tuning runs on cannot be reached or stopped answering (`--dask`).
+    #[error("the Dask cluster at {0}")]
+    Dask(String),
 }
 
 impl CalibrationError {
@@ -49,7 +52,7 @@ impl CalibrationError {
             Self::Interface(_) | Self::NeverMoves { .. } => 2,
             Self::NotIdentifiable(_) => 3,
             Self::Experiment { .. } => 4,
-            Self::Fmu(_) | Self::Options(_) | Self::Output(_) => 1,
+            Self::Fmu(_) | Self::Options(_) | Self::Output(_) | Self::Dask(_) => 1,
         }
     }
 }

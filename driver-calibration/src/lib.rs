@@ -28,6 +28,7 @@ pub mod interface;
 pub mod model;
 pub mod output;
 pub mod program;
+pub mod remote;
 mod report;
 pub mod rig;
 pub mod stats;

@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::closed_loop::{ClosedLoop, CycleSpan, DriverSetup, TableRow};
+use crate::remote::{DaskTarget, RemoteRuns};
 use crate::CalibrationError;
 
 /// How a knob is searched.
@@ -165,6 +166,9 @@ pub struct TuningOptions {
     pub iterations: u64,
     /// The objective.
     pub weights: ObjectiveWeights,
+    /// Where the runs go: `None` on this machine's cores, else on this Dask cluster (each search then needs
+    /// its closed loop's [`ClosedLoop::sources`]).
+    pub dask: Option<DaskTarget>,
 }
 
 /// One controller's tuning.
@@ -211,6 +215,8 @@ fn project(knobs: &[Knob], bounds: &[Bounds], x: &[f64]) -> Vec<f64> {
 /// The search space of one controller and the figures of each candidate.
 struct Search<'a> {
     closed_loop: &'a ClosedLoop,
+    /// The runs on Dask, when the tuning runs there.
+    remote: Option<&'a RemoteRuns>,
     tunable: &'a Tunable,
     bounds: Vec<Bounds>,
     options: &'a TuningOptions,
@@ -237,25 +243,19 @@ impl Search<'_> {
     /// The objective of `values`: the mean cost over the calibration cycles, run in parallel.
     fn objective(&self, values: &[f64]) -> Result<f64, CalibrationError> {
         let setup = self.setup(values);
-        let costs: Result<Vec<f64>, CalibrationError> = self
-            .options
-            .spans
-            .par_iter()
+        let rows = rows(self.closed_loop, self.remote, &self.options.spans, &setup);
+        let costs: Vec<f64> = rows
+            .into_iter()
             .enumerate()
-            .map(|(index, span)| {
-                let run = self.closed_loop.run(span, &setup)?;
+            .map(|(index, row)| {
                 let cap = self
                     .tunable
                     .reversal_caps_per_km
                     .as_ref()
                     .and_then(|caps| caps.get(index).copied());
-                Ok(self
-                    .options
-                    .weights
-                    .cost(&TableRow::of(span, &setup, &run), cap))
+                Ok(self.options.weights.cost(&row?, cap))
             })
-            .collect();
-        let costs = costs?;
+            .collect::<Result<_, CalibrationError>>()?;
         Ok(costs.iter().sum::<f64>() / costs.len().max(1) as f64)
     }
 }
@@ -268,6 +268,14 @@ impl CostFunction for Search<'_> {
         let cost = match self.objective(&self.values(x)) {
             Ok(cost) if cost.is_finite() => cost,
             Ok(_) => f64::MAX,
+            Err(error @ CalibrationError::Dask(_)) => {
+                // Not the candidate's fault: the search stops, and the calibration with it.
+                let message = error.to_string();
+                if let Ok(mut kept) = self.failures.lock() {
+                    *kept = Some(error);
+                }
+                return Err(ArgminError::msg(message));
+            }
             Err(error) => {
                 // A candidate the vehicle or the driver fails on is a bad one; the first failure is kept
                 // for the report should every candidate fail.
@@ -284,6 +292,43 @@ impl CostFunction for Search<'_> {
         (self.step)();
         Ok(cost)
     }
+}
+
+/// The rows of `setup` on every span, in order: on Dask through `remote`, else here in parallel.
+fn rows(
+    closed_loop: &ClosedLoop,
+    remote: Option<&RemoteRuns>,
+    spans: &[CycleSpan],
+    setup: &DriverSetup,
+) -> Vec<Result<TableRow, CalibrationError>> {
+    match remote {
+        Some(remote) => remote.rows(setup),
+        None => spans
+            .par_iter()
+            .map(|span| {
+                closed_loop
+                    .run(span, setup)
+                    .map(|run| TableRow::of(span, setup, &run))
+            })
+            .collect(),
+    }
+}
+
+/// The bridge to Dask for one search on `closed_loop`, when the tuning runs there.
+fn remote_runs(
+    closed_loop: &ClosedLoop,
+    options: &TuningOptions,
+) -> Result<Option<RemoteRuns>, CalibrationError> {
+    let Some(target) = &options.dask else {
+        return Ok(None);
+    };
+    let sources = closed_loop.sources.as_ref().ok_or_else(|| {
+        CalibrationError::Options(format!(
+            "{} cannot be run on Dask: the files a worker needs are not known",
+            closed_loop.driver_name
+        ))
+    })?;
+    RemoteRuns::start(target, sources, &options.spans).map(Some)
 }
 
 /// About the evaluations one controller's tuning takes, for a progress bar: the simplex, then two per
@@ -323,16 +368,10 @@ pub fn reversal_caps(
     for (name, value) in &tuned.values {
         setup = setup.with(name, ParameterValue::Real(*value));
     }
-    options
-        .spans
-        .par_iter()
-        .map(|span| {
-            let run = closed_loop.run(span, &setup)?;
-            let reversals_per_km = TableRow::of(span, &setup, &run)
-                .reversals_per_km
-                .unwrap_or(0.0);
-            Ok(REVERSALS_CAP_OF_PID * reversals_per_km)
-        })
+    let remote = remote_runs(closed_loop, options)?;
+    rows(closed_loop, remote.as_ref(), &options.spans, &setup)
+        .into_iter()
+        .map(|row| Ok(REVERSALS_CAP_OF_PID * row?.reversals_per_km.unwrap_or(0.0)))
         .collect()
 }
 
@@ -382,8 +421,10 @@ fn tune_one(
         .collect::<Result<_, _>>()?;
     let history = Mutex::new(Vec::new());
     let failures = Mutex::new(None);
+    let remote = remote_runs(closed_loop, options)?;
     let search = Search {
         closed_loop,
+        remote: remote.as_ref(),
         tunable,
         bounds: bounds.clone(),
         options,
@@ -415,8 +456,17 @@ fn tune_one(
         .map_err(failed)?;
     let result = Executor::new(search, solver)
         .configure(|state| state.max_iters(options.iterations))
-        .run()
-        .map_err(failed)?;
+        .run();
+    let result = match result {
+        Ok(result) => result,
+        Err(error) => {
+            // A lost cluster stops the search with its own message.
+            return Err(match failures.into_inner().ok().flatten() {
+                Some(dask @ CalibrationError::Dask(_)) => dask,
+                _ => failed(error),
+            });
+        }
+    };
     let best_x = result
         .state()
         .get_best_param()

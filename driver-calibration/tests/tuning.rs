@@ -33,6 +33,7 @@ fn tuning_never_ends_worse_than_it_started_and_stays_within_the_ranges() {
         spans: vec![CycleSpan::first(cycle, 40.0)],
         iterations: 3,
         weights: ObjectiveWeights::default(),
+        dask: None,
     };
     let tunables = tunables();
     let steps = AtomicUsize::new(0);

@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use drive_metrics::cycle::DriveCycle;
 use driver_calibration::closed_loop::CycleSpan;
+use driver_calibration::remote::{run_task, DaskTarget, RunTask};
 use driver_calibration::tuning::{ObjectiveWeights, TuningOptions};
 use driver_calibration::{calibrate, CalibrateOptions, CalibrationError, Progress};
 
@@ -96,6 +97,17 @@ pub struct CalibrateArgs {
     /// Sample time of the experiments and of the identified model [s].
     #[arg(long, default_value_t = 0.1)]
     pub sample_time: f64,
+    /// Run the tuning's closed-loop runs on the Dask scheduler at ADDRESS (`tcp://HOST:8786`) instead of this
+    /// machine's cores; the identification and the held-out comparison still run here (docs/calibration.md).
+    #[arg(long, value_name = "ADDRESS")]
+    pub dask: Option<String>,
+    /// With --dask: the Python with dask and distributed that talks to the scheduler (default: the
+    /// repository's .venv/bin/python, else python3).
+    #[arg(long, value_name = "PYTHON", requires = "dask")]
+    pub dask_python: Option<PathBuf>,
+    /// With --dask: the fmu-tools binary on the workers, the same path on each (default: this one's path).
+    #[arg(long, value_name = "PATH", requires = "dask")]
+    pub dask_fmu_tools: Option<PathBuf>,
     /// No progress bars (they are off anyway when stderr is not a terminal).
     #[arg(long)]
     pub quiet: bool,
@@ -145,8 +157,43 @@ impl CalibrateArgs {
                 spans: tuning_spans,
                 iterations: self.tune_iterations,
                 weights: ObjectiveWeights::default(),
+                dask: self.dask_target()?,
             }),
         ))
+    }
+
+    /// Where the tuning runs with --dask: the bridge's Python and folder here, the workers' fmu-tools.
+    fn dask_target(&self) -> Result<Option<DaskTarget>, String> {
+        let Some(address) = &self.dask else {
+            return Ok(None);
+        };
+        let repo_root = ScenarioContext::discover(None).repo_root;
+        if !repo_root.join("tools/sweep/tuning_bridge.py").is_file() {
+            return Err(format!(
+                "--dask needs this repository's tools/sweep (the bridge to the scheduler), not found under {}",
+                repo_root.display()
+            ));
+        }
+        let python = self.dask_python.clone().unwrap_or_else(|| {
+            let venv = repo_root.join(".venv/bin/python");
+            if venv.is_file() {
+                venv
+            } else {
+                PathBuf::from("python3")
+            }
+        });
+        let worker_fmu_tools = match &self.dask_fmu_tools {
+            Some(path) => path.clone(),
+            None => std::env::current_exe().map_err(|e| {
+                format!("--dask: cannot tell this fmu-tools' path ({e}); give --dask-fmu-tools")
+            })?,
+        };
+        Ok(Some(DaskTarget {
+            address: address.clone(),
+            python,
+            python_root: repo_root,
+            worker_fmu_tools,
+        }))
     }
 
     /// The options, with the command line recorded in the model file (file names only, so the same
@@ -227,7 +274,7 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
             }
             Err(message) => {
                 bar.finish_and_clear();
-                eprintln!("error: the held-out and calibration cycles: {message}");
+                eprintln!("error: {message}");
                 eprintln!("nothing was written");
                 return ExitCode::from(1);
             }
@@ -303,6 +350,29 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
                 "nothing was written (see docs/calibration.md, \"When identification fails\")"
             );
             ExitCode::from(exit_code(&error))
+        }
+    }
+}
+
+/// `fmu-tools tuning-run TASK.json`: one closed-loop run of a tuning on Dask, as a worker runs it; prints its
+/// outcome as JSON (a failed run is an outcome). Exit 1 when the task cannot be run at all.
+pub fn tuning_run_command(task: &std::path::Path) -> ExitCode {
+    let outcome = std::fs::read_to_string(task)
+        .map_err(|e| format!("cannot read {}: {e}", task.display()))
+        .and_then(|text| {
+            serde_json::from_str::<RunTask>(&text)
+                .map_err(|e| format!("{} is not a tuning task: {e}", task.display()))
+        })
+        .and_then(|task| run_task(&task).map_err(|e| e.to_string()))
+        .and_then(|outcome| serde_json::to_string(&outcome).map_err(|e| e.to_string()));
+    match outcome {
+        Ok(line) => {
+            println!("{line}");
+            ExitCode::SUCCESS
+        }
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::FAILURE
         }
     }
 }

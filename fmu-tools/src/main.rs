@@ -98,6 +98,13 @@ enum Command {
     /// Calibrate the driver to any vehicle FMU by its interface (phase 1: experiments, the identified model,
     /// the feed-forward's vehicle figures); writes DIR/model.json, identification.md, interface.json, pi_ff.json.
     Calibrate(fmu_tools::calibrate::CalibrateArgs),
+    /// One closed-loop run of a calibration's tuning, as a Dask worker runs it for `calibrate --dask`: reads
+    /// the task (JSON), prints the run's figures (JSON).
+    #[command(hide = true)]
+    TuningRun {
+        /// The task file.
+        task: PathBuf,
+    },
     /// Soak: hours of drive cycles back to back through the master; reports NaN, memory and the end time.
     Soak {
         /// The scenario whose FMUs and parameters are used.
@@ -132,6 +139,9 @@ fn main() -> ExitCode {
     // Calibration has exit codes of its own (why it could not calibrate).
     if let Command::Calibrate(args) = &cli.command {
         return fmu_tools::calibrate::calibrate_command(args);
+    }
+    if let Command::TuningRun { task } = &cli.command {
+        return fmu_tools::calibrate::tuning_run_command(task);
     }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
@@ -248,6 +258,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
             let code = fmu_tools::calibrate::calibrate_command(&args);
             if code != ExitCode::SUCCESS {
                 return Err("calibration failed".into());
+            }
+        }
+        Command::TuningRun { task } => {
+            if fmu_tools::calibrate::tuning_run_command(&task) != ExitCode::SUCCESS {
+                return Err("the tuning run failed".into());
             }
         }
         Command::Soak {

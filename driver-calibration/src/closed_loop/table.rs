@@ -7,7 +7,7 @@ use super::{ClosedLoop, ClosedLoopRun, CycleSpan, DriverSetup};
 use crate::CalibrationError;
 
 /// One row of the before/after table: one controller on one cycle.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TableRow {
     /// The cycle's name.
     pub cycle: String,

@@ -283,7 +283,7 @@ impl std::fmt::Display for MpcBenchReport {
         )?;
         writeln!(
             f,
-            "  {:.2} Clarabel programs per sample, {:.1} interior-point iterations per program",
+            "  {:.2} programs per sample, {:.1} Clarabel interior-point iterations per program",
             self.programs_per_sample, self.iterations_per_program
         )?;
         let [control_median, control_p99, control_p999, control_worst] = self.control_us;
@@ -308,8 +308,9 @@ impl std::fmt::Display for MpcBenchReport {
         )?;
         writeln!(
             f,
-            "  {:.2} programs per sample solved by the last active set (Clarabel not called)",
-            self.certified_per_sample
+            "  {:.2} programs per sample solved by active sets (Clarabel not called), {:.4} by Clarabel",
+            self.certified_per_sample,
+            self.programs_per_sample - self.certified_per_sample
         )?;
         write!(f, "  RMS speed error {:.2} km/h (raw trace)", self.rmse_kmh)?;
         if let Some((wall_s, simulated_s)) = self.fmu_run {

@@ -15,8 +15,10 @@
 //! solution's active set, solves the equality-constrained program it defines (one small dense KKT system) and
 //! checks the optimality conditions: every constraint met and every active constraint's multiplier >= 0. For
 //! a convex program these are sufficient, so a point that passes is *the* optimum (exact, where Clarabel's is
-//! within its tolerances) and Clarabel is not called; a point that fails (the active set changed) goes to
-//! Clarabel, whose solution gives the next active set. The guess is part of the MPC's state.
+//! within its tolerances) and Clarabel is not called. A point that fails says which constraint to change (a
+//! negative multiplier's is released, else the most violated one added); up to [`MAX_EXCHANGES`] such changes
+//! are tried, each checked alike, before the program goes to Clarabel, whose solution gives the next active
+//! set. The guess is part of the MPC's state.
 //!
 //! The constraint matrix never changes; `P`, `q` and the right-hand side `b` are overwritten every sample
 //! (Clarabel's `update_P`, `update_q`, `update_b`, which need presolve off and keep the sparsity pattern: `P`
@@ -175,6 +177,22 @@ const DUAL_TOLERANCE: f64 = 1e-9;
 const PRIMAL_TOLERANCE: f64 = 1e-9;
 /// A KKT pivot below this times the largest entry is taken as singular (dependent active constraints).
 const PIVOT_TOLERANCE: f64 = 1e-12;
+/// How many times the active set may change by one constraint before Clarabel solves the program: a sample's
+/// data move little, so an optimum a few exchanges away is found by small KKT solves (each a few
+/// microseconds); beyond them Clarabel's interior point is the surer way.
+const MAX_EXCHANGES: usize = 8;
+
+/// What an active set's equality-constrained point says.
+enum Verdict {
+    /// It is the program's optimum.
+    Optimal,
+    /// This active constraint's multiplier is negative: the constraint should be released.
+    Release(usize),
+    /// This inactive constraint is violated: it should be active.
+    Add(usize),
+    /// The set's system cannot be solved (dependent constraints, too many, not finite).
+    Unsolvable,
+}
 
 /// The program and its solver.
 pub struct PedalQp {
@@ -361,17 +379,34 @@ impl PedalQp {
         QpOutcome::Solved
     }
 
-    /// The equality-constrained program of the active set guessed in `active`, solved by Gaussian elimination
-    /// with partial pivoting on its KKT system `[P Aᵀ; A 0] [u; λ] = [-q; b]`; true (and `x`, `objective` set)
-    /// when its point meets every constraint and every multiplier is >= 0, i.e. it is the program's optimum.
+    /// The program solved by active sets, from the guess in `active`: each set's equality-constrained program is
+    /// solved ([`Self::check_active_set`]); a set whose point is not optimal is changed by one constraint (the
+    /// most negative multiplier's constraint released, else the most violated constraint added) and tried
+    /// again, at most [`MAX_EXCHANGES`] times. True (and `x`, `objective` set) when a set's point passes the
+    /// optimality check, i.e. it is the program's optimum; false: Clarabel is to solve it.
     fn solve_active_set(&mut self) -> bool {
+        for _ in 0..=MAX_EXCHANGES {
+            match self.check_active_set() {
+                Verdict::Optimal => return true,
+                Verdict::Release(row) => self.active[row] = false,
+                Verdict::Add(row) => self.active[row] = true,
+                Verdict::Unsolvable => return false,
+            }
+        }
+        false
+    }
+
+    /// The equality-constrained program of the active set in `active`, solved by Gaussian elimination with
+    /// partial pivoting on its KKT system `[P Aᵀ; A 0] [u; λ] = [-q; b]`: optimal (and `x`, `objective` set)
+    /// when its point meets every constraint and every multiplier is >= 0, else what to change.
+    fn check_active_set(&mut self) -> Verdict {
         let n = self.moves;
         self.rows.clear();
         for (row, &active) in self.active.iter().enumerate() {
             if active {
                 if self.rows.len() == n {
                     // More active constraints than moves: dependent, not a system to solve.
-                    return false;
+                    return Verdict::Unsolvable;
                 }
                 self.rows.push(row);
             }
@@ -401,19 +436,30 @@ impl PedalQp {
             rhs[n + k] = self.b[row];
         }
         if !solve_dense(kkt, rhs, d) {
-            return false;
+            return Verdict::Unsolvable;
         }
         let (u, multipliers) = rhs.split_at(n);
-        if !u.iter().chain(multipliers).all(|v| v.is_finite())
-            || multipliers.iter().any(|&lambda| lambda < -DUAL_TOLERANCE)
-        {
-            return false;
+        if !u.iter().chain(multipliers).all(|v| v.is_finite()) {
+            return Verdict::Unsolvable;
         }
-        let feasible = self.a_dense.chunks_exact(n).zip(&self.b).all(|(row, b)| {
-            row.iter().zip(u).map(|(a, u)| a * u).sum::<f64>() - b <= PRIMAL_TOLERANCE
-        });
-        if !feasible {
-            return false;
+        let most_negative = multipliers
+            .iter()
+            .enumerate()
+            .filter(|(_, &lambda)| lambda < -DUAL_TOLERANCE)
+            .min_by(|(_, a), (_, b)| a.total_cmp(b));
+        if let Some((k, _)) = most_negative {
+            return Verdict::Release(self.rows[k]);
+        }
+        let most_violated = self
+            .a_dense
+            .chunks_exact(n)
+            .zip(&self.b)
+            .map(|(row, b)| row.iter().zip(u).map(|(a, u)| a * u).sum::<f64>() - b)
+            .enumerate()
+            .filter(|(_, excess)| *excess > PRIMAL_TOLERANCE)
+            .max_by(|(_, a), (_, b)| a.total_cmp(b));
+        if let Some((row, _)) = most_violated {
+            return Verdict::Add(row);
         }
         let mut objective = 0.0;
         for j in 0..n {
@@ -426,7 +472,7 @@ impl PedalQp {
         }
         self.x.copy_from_slice(u);
         self.objective = objective;
-        true
+        Verdict::Optimal
     }
 
     /// Forgets the active-set guess: the next solve is Clarabel's.
@@ -661,12 +707,13 @@ mod tests {
             .map(|(u, q)| u * u + q * u)
             .sum();
         assert!((qp.objective() - objective).abs() < 1e-12);
-        // Unconstrained optimum inside: the old active set's multipliers turn negative, Clarabel solves.
+        // Unconstrained optimum inside: the old active set's multipliers turn negative; releasing those
+        // constraints one at a time finds the (empty) new set, exactly, without Clarabel.
         qp.set_data(&p, &[-0.6, -0.8, -0.8], &bounds);
         assert_eq!(qp.solve(), QpOutcome::Solved);
-        assert!(!qp.certified(), "the active set changed");
+        assert!(qp.certified(), "the exchanges find the new active set");
         for (got, want) in qp.solution().iter().zip([0.3, 0.4, 0.4]) {
-            assert!((got - want).abs() < 1e-5, "{:?}", qp.solution());
+            assert!((got - want).abs() < 1e-12, "{:?}", qp.solution());
         }
         // And that (empty) active set then solves the next interior case.
         qp.set_data(&p, &[-0.62, -0.82, -0.8], &bounds);
@@ -675,6 +722,77 @@ mod tests {
         for (got, want) in qp.solution().iter().zip([0.31, 0.41, 0.4]) {
             assert!((got - want).abs() < 1e-12, "{:?}", qp.solution());
         }
+    }
+
+    /// Random programs of 8 moves, each solved warm (from the last one's active set) and by a fresh Clarabel:
+    /// the same optimum, whichever solved it, and the warm path certifies most of them.
+    #[test]
+    fn the_warm_path_finds_clarabels_optimum_on_random_programs() {
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1_u64 << 53) as f64
+        };
+        let moves = 8;
+        let mut warm = PedalQp::new(moves, 50);
+        let mut certified = 0;
+        let mut q_base: Vec<f64> = (0..moves).map(|_| -2.0 * uniform()).collect();
+        for _ in 0..400 {
+            // P = L Lᵀ + 0.1 I with small off-diagonal coupling, as a prediction's Hessian is.
+            let mut p = vec![0.0; moves * (moves + 1) / 2];
+            for j in 0..moves {
+                for i in 0..=j {
+                    p[upper_index(i, j)] = if i == j {
+                        1.0 + uniform()
+                    } else {
+                        0.1 * (uniform() - 0.5)
+                    };
+                }
+            }
+            // q drifts, as from one sample to the next, with an occasional jump.
+            let jump = uniform() < 0.05;
+            for q in &mut q_base {
+                *q += if jump { 2.0 } else { 0.2 } * (uniform() - 0.5);
+            }
+            // Feasible always: holding the pedal where it is (at most 0.5) meets every bound.
+            let bounds = PedalBounds {
+                upper: (0..moves)
+                    .map(|_| if uniform() < 0.1 { 0.6 } else { 1.0 })
+                    .collect(),
+                rise: (0..moves).map(|_| 0.05 + 0.3 * uniform()).collect(),
+                fall: (0..moves).map(|_| 0.05 + 0.3 * uniform()).collect(),
+                now: 0.5 * uniform(),
+            };
+            warm.set_data(&p, &q_base, &bounds);
+            let mut fresh = PedalQp::new(moves, 50);
+            fresh.set_data(&p, &q_base, &bounds);
+            assert_eq!(warm.solve(), QpOutcome::Solved);
+            assert_eq!(fresh.solve(), QpOutcome::Solved);
+            assert!(!fresh.certified());
+            certified += usize::from(warm.certified());
+            // Clarabel's point is within its tolerances (1e-6 on the gap: about 1e-4 on a pedal near a
+            // weakly held bound), the certified one exact.
+            for (a, b) in warm.solution().iter().zip(fresh.solution()) {
+                assert!(
+                    (a - b).abs() < 1e-3,
+                    "{:?} vs {:?}",
+                    warm.solution(),
+                    fresh.solution()
+                );
+            }
+            // The exact optimum is never worse than Clarabel's point (which may be infeasible by 1e-6 at
+            // most), nor far better.
+            let gap = fresh.objective() - warm.objective();
+            assert!(
+                (-1e-6..1e-4).contains(&gap),
+                "{} vs {}",
+                warm.objective(),
+                fresh.objective()
+            );
+        }
+        assert!(certified > 200, "{certified} of 400 certified");
     }
 
     #[test]

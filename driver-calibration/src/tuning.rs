@@ -1,5 +1,5 @@
 //! Auto-tuning of every controller on the calibration cycles: each controller's knobs (PID gains, the PI +
-//! feed-forward's gains, the MPC's weights and lead) are searched by Nelder-Mead (`argmin`) on an objective
+//! feed-forward's gains, the MPC's weights, lead and observer drift rates) are searched by Nelder-Mead (`argmin`) on an objective
 //! that weighs tracking (RMSSE), the work done (IWR) and calm pedals (reversals, pumping), each candidate
 //! driven on every calibration cycle through the vehicle's interface, the cycles in parallel and the
 //! controllers in parallel (rayon). The held-out cycles of the report are never driven here.
@@ -79,6 +79,10 @@ pub fn tunables() -> Vec<Tunable> {
             _ => vec![
                 log("mpc_speed_weight"),
                 log("mpc_pedal_change_weight"),
+                // The observer's drift rates: how fast it takes a model mismatch for a disturbance or a
+                // gain change, which sets how hard the MPC corrects on a vehicle its model fits less well.
+                log("mpc_disturbance_noise"),
+                log("mpc_gain_noise"),
                 Knob {
                     name: "mpc_lead",
                     scale: Scale::Linear,

@@ -1,8 +1,9 @@
 //! Auto-tuning of every controller on the calibration cycles: each controller's knobs (PID gains, the PI +
-//! feed-forward's gains, the MPC's weights, lead and observer drift rates) are searched by Nelder-Mead (`argmin`) on an objective
-//! that weighs tracking (RMSSE), the work done (IWR) and calm pedals (reversals, pumping), each candidate
-//! driven on every calibration cycle through the vehicle's interface, the cycles in parallel and the
-//! controllers in parallel (rayon). The held-out cycles of the report are never driven here.
+//! feed-forward's gains, the MPC's weights, lead and observer drift rates) are searched by Nelder-Mead
+//! (`argmin`) on an objective that weighs tracking (RMSSE), the work done (IWR) and calm pedals (reversals,
+//! pumping), each candidate driven on every calibration cycle through the vehicle's interface, the cycles in
+//! parallel and the controllers in parallel (rayon; or on a Dask cluster, [`crate::remote`]). The held-out
+//! cycles of the report are never driven here.
 //!
 //! A knob is searched as the logarithm of its factor on the calibrated copy's start value (or, for a lead,
 //! the value itself), projected into the variable's declared range, so the search is the same for a gain of

@@ -346,9 +346,11 @@ pub fn calibrate_command(args: &CalibrateArgs) -> ExitCode {
         }
         Err(error) => {
             eprintln!("error: {error}");
-            eprintln!(
-                "nothing was written (see docs/calibration.md, \"When identification fails\")"
-            );
+            let section = match error {
+                CalibrationError::Dask(_) => "Tuning on a Dask cluster",
+                _ => "When identification fails",
+            };
+            eprintln!("nothing was written (see docs/calibration.md, \"{section}\")");
             ExitCode::from(exit_code(&error))
         }
     }

@@ -79,7 +79,7 @@ def test_an_unreachable_scheduler_stops_the_calibration_and_writes_nothing(tmp_p
     assert result.returncode == 1, result.stdout + result.stderr
     assert "the Dask cluster at tcp://127.0.0.1:1" in result.stderr and "cannot reach" in result.stderr, \
         result.stderr
-    assert "nothing was written" in result.stderr
+    assert 'nothing was written (see docs/calibration.md, "Tuning on a Dask cluster")' in result.stderr
     assert not out.exists()
 
 

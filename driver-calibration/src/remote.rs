@@ -26,6 +26,8 @@ use crate::CalibrationError;
 
 /// The bridge's module, run from [`DaskTarget::python_root`].
 const BRIDGE_MODULE: &str = "tools.sweep.tuning_bridge";
+/// The bridge's file under [`DaskTarget::python_root`].
+pub const BRIDGE_SCRIPT: &str = "tools/sweep/tuning_bridge.py";
 /// How long the bridge may take to close after its input ends before it is stopped.
 const BRIDGE_CLOSE_TIMEOUT: Duration = Duration::from_secs(10);
 /// How much of the bridge's error stream a failure quotes.
@@ -250,9 +252,10 @@ impl RemoteRuns {
         Ok(runs)
     }
 
-    /// The rows of `setup` on every calibration cycle, in the spans' order; a run that failed is its
-    /// [`CalibrationError::Experiment`], as a local run's would be.
-    pub fn rows(&self, setup: &DriverSetup) -> Vec<Result<TableRow, CalibrationError>> {
+    /// The rows of `setup` on every calibration cycle, in the spans' order. A run that failed is its
+    /// [`CalibrationError::Experiment`], as a local run's would be; a bridge or cluster that failed is
+    /// [`CalibrationError::Dask`].
+    pub fn rows(&self, setup: &DriverSetup) -> Result<Vec<TableRow>, CalibrationError> {
         let tasks = self
             .spans
             .iter()
@@ -267,32 +270,19 @@ impl RemoteRuns {
                 parameters: setup.parameters.clone(),
             })
             .collect();
-        let request = Request { tasks };
         let dask = |message: String| CalibrationError::Dask(format!("{}: {message}", self.address));
-        let reply = serde_json::to_string(&request)
-            .map_err(|e| dask(format!("cannot write a request: {e}")))
-            .and_then(|line| self.exchange(&line));
-        let reply = match reply {
-            Ok(reply) if reply.results.len() == self.spans.len() => reply,
-            Ok(reply) => {
-                let why = reply.error.unwrap_or_else(|| {
-                    format!(
-                        "the bridge answered {} results for {} runs",
-                        reply.results.len(),
-                        self.spans.len()
-                    )
-                });
-                return self.spans.iter().map(|_| Err(dask(why.clone()))).collect();
-            }
-            Err(error) => {
-                let message = error.to_string();
-                return self
-                    .spans
-                    .iter()
-                    .map(|_| Err(CalibrationError::Dask(message.clone())))
-                    .collect();
-            }
-        };
+        let line = serde_json::to_string(&Request { tasks })
+            .map_err(|e| dask(format!("cannot write a request: {e}")))?;
+        let reply = self.exchange(&line)?;
+        if reply.results.len() != self.spans.len() {
+            return Err(dask(reply.error.unwrap_or_else(|| {
+                format!(
+                    "the bridge answered {} results for {} runs",
+                    reply.results.len(),
+                    self.spans.len()
+                )
+            })));
+        }
         reply
             .results
             .into_iter()

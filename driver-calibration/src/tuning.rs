@@ -18,7 +18,7 @@ use fmi_host::model_description::VariableKind;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::closed_loop::{ClosedLoop, CycleSpan, DriverSetup, TableRow};
+use crate::closed_loop::{drive_table, ClosedLoop, CycleSpan, DriverSetup, TableRow};
 use crate::remote::{DaskTarget, RemoteRuns};
 use crate::CalibrationError;
 
@@ -248,9 +248,9 @@ impl Search<'_> {
     /// The objective of `values`: the mean cost over the calibration cycles, run in parallel.
     fn objective(&self, values: &[f64]) -> Result<f64, CalibrationError> {
         let setup = self.setup(values);
-        let rows = rows(self.closed_loop, self.remote, &self.options.spans, &setup);
+        let rows = rows(self.closed_loop, self.remote, &self.options.spans, &setup)?;
         let costs: Vec<f64> = rows
-            .into_iter()
+            .iter()
             .enumerate()
             .map(|(index, row)| {
                 let cap = self
@@ -258,9 +258,9 @@ impl Search<'_> {
                     .reversal_caps_per_km
                     .as_ref()
                     .and_then(|caps| caps.get(index).copied());
-                Ok(self.options.weights.cost(&row?, cap))
+                self.options.weights.cost(row, cap)
             })
-            .collect::<Result<_, CalibrationError>>()?;
+            .collect();
         Ok(costs.iter().sum::<f64>() / costs.len().max(1) as f64)
     }
 }
@@ -305,17 +305,10 @@ fn rows(
     remote: Option<&RemoteRuns>,
     spans: &[CycleSpan],
     setup: &DriverSetup,
-) -> Vec<Result<TableRow, CalibrationError>> {
+) -> Result<Vec<TableRow>, CalibrationError> {
     match remote {
         Some(remote) => remote.rows(setup),
-        None => spans
-            .par_iter()
-            .map(|span| {
-                closed_loop
-                    .run(span, setup)
-                    .map(|run| TableRow::of(span, setup, &run))
-            })
-            .collect(),
+        None => drive_table(closed_loop, std::slice::from_ref(setup), spans),
     }
 }
 
@@ -374,10 +367,11 @@ pub fn reversal_caps(
         setup = setup.with(name, ParameterValue::Real(*value));
     }
     let remote = remote_runs(closed_loop, options)?;
-    rows(closed_loop, remote.as_ref(), &options.spans, &setup)
-        .into_iter()
-        .map(|row| Ok(REVERSALS_CAP_OF_PID * row?.reversals_per_km.unwrap_or(0.0)))
-        .collect()
+    let rows = rows(closed_loop, remote.as_ref(), &options.spans, &setup)?;
+    Ok(rows
+        .iter()
+        .map(|row| REVERSALS_CAP_OF_PID * row.reversals_per_km.unwrap_or(0.0))
+        .collect())
 }
 
 fn bounds(closed_loop: &ClosedLoop, knob: &Knob) -> Result<Bounds, CalibrationError> {

@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use drive_metrics::cycle::DriveCycle;
 use driver_calibration::closed_loop::CycleSpan;
-use driver_calibration::remote::{run_task, DaskTarget, RunTask};
+use driver_calibration::remote::{run_task, DaskTarget, RunTask, BRIDGE_SCRIPT};
 use driver_calibration::tuning::{ObjectiveWeights, TuningOptions};
 use driver_calibration::{calibrate, CalibrateOptions, CalibrationError, Progress};
 
@@ -168,9 +168,9 @@ impl CalibrateArgs {
             return Ok(None);
         };
         let repo_root = ScenarioContext::discover(None).repo_root;
-        if !repo_root.join("tools/sweep/tuning_bridge.py").is_file() {
+        if !repo_root.join(BRIDGE_SCRIPT).is_file() {
             return Err(format!(
-                "--dask needs this repository's tools/sweep (the bridge to the scheduler), not found under {}",
+                "--dask needs this repository's {BRIDGE_SCRIPT} (the bridge to the scheduler), not found under {}",
                 repo_root.display()
             ));
         }

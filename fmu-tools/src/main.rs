@@ -136,12 +136,11 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    // Calibration has exit codes of its own (why it could not calibrate).
-    if let Command::Calibrate(args) = &cli.command {
-        return fmu_tools::calibrate::calibrate_command(args);
-    }
-    if let Command::TuningRun { task } = &cli.command {
-        return fmu_tools::calibrate::tuning_run_command(task);
+    // Calibration has exit codes of its own (why it could not calibrate), and so has a worker's tuning run.
+    match &cli.command {
+        Command::Calibrate(args) => return fmu_tools::calibrate::calibrate_command(args),
+        Command::TuningRun { task } => return fmu_tools::calibrate::tuning_run_command(task),
+        _ => {}
     }
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
@@ -254,17 +253,8 @@ fn run(cli: Cli) -> Result<(), Box<dyn Error>> {
         Command::Compare(args) => fmu_tools::suite::compare_command(&args)?,
         Command::Golden(args) => fmu_tools::golden::golden_command(&args)?,
         Command::Identify(args) => fmu_tools::ident::cli::identify_command(&args)?,
-        Command::Calibrate(args) => {
-            let code = fmu_tools::calibrate::calibrate_command(&args);
-            if code != ExitCode::SUCCESS {
-                return Err("calibration failed".into());
-            }
-        }
-        Command::TuningRun { task } => {
-            if fmu_tools::calibrate::tuning_run_command(&task) != ExitCode::SUCCESS {
-                return Err("the tuning run failed".into());
-            }
-        }
+        // Run by `main` with their own exit codes.
+        Command::Calibrate(_) | Command::TuningRun { .. } => {}
         Command::Soak {
             scenario,
             hours,

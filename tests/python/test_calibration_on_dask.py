@@ -1,7 +1,7 @@
 """`fmu-tools calibrate --dask ADDRESS` (issue 13, item 4): the tuning's runs on a Dask `LocalCluster` of two
 worker processes give the very calibration a local tuning gives (the same tuned values, model, report); a
-scheduler that cannot be reached and workers without fmu-tools stop the calibration with the reason and write
-nothing."""
+scheduler that cannot be reached, workers without fmu-tools and a bridge that ends in the middle of the tuning
+stop the calibration with the reason and write nothing."""
 
 import json
 import subprocess
@@ -88,4 +88,18 @@ def test_workers_without_fmu_tools_stop_the_calibration_with_the_reason(tmp_path
     result = calibrate(out, "--dask", cluster.scheduler_address, "--dask-fmu-tools", "/nonexistent/fmu-tools")
     assert result.returncode == 1, result.stdout + result.stderr
     assert "no fmu-tools at /nonexistent/fmu-tools" in result.stderr, result.stderr
+    assert not out.exists()
+
+
+def test_a_bridge_that_ends_mid_tuning_stops_the_calibration_with_the_reason(tmp_path):
+    # A stand-in for the bridge's Python: it takes the files, says it is ready, and ends at the first request.
+    fake_python = tmp_path / "python"
+    fake_python.write_text('#!/bin/sh\nread files\necho \'{"ready": true}\'\nread request\n'
+                           'echo "lost the scheduler" >&2\nexit 1\n')
+    fake_python.chmod(0o755)
+    out = tmp_path / "out"
+    result = calibrate(out, "--dask", "tcp://192.0.2.1:8786", "--dask-python", str(fake_python))
+    assert result.returncode == 1, result.stdout + result.stderr
+    assert ("error: the Dask cluster at tcp://192.0.2.1:8786: the bridge ended; the bridge said: lost the scheduler"
+            in result.stderr), result.stderr
     assert not out.exists()

@@ -155,13 +155,15 @@ impl MpcDriver {
             free_from,
             ..
         } = *horizon;
+        // The samples only grow, so the move they fall in is found by walking on from the last one.
+        let mut current_move = 0;
         for offset in known..horizon.steps * self.ticks_per_step {
             let sample = (offset - known) / k;
             let move_index = if sample >= free_from {
-                self.boundaries[1..]
-                    .iter()
-                    .position(|&b| sample < b)
-                    .unwrap_or(moves - 1)
+                while current_move + 1 < moves && sample >= self.boundaries[current_move + 1] {
+                    current_move += 1;
+                }
+                current_move
             } else {
                 usize::MAX
             };
@@ -272,10 +274,27 @@ impl MpcDriver {
     /// stepped together through each model sample (the same arithmetic as `PredictionModel::step` and
     /// `PredictionModel::add_speed_squared` without the affine parts, in one loop: the per-call work was most
     /// of it for a model of two states).
-    #[inline(never)]
     fn sensitivities(&mut self, pedal: Pedal, horizon: &Horizon) {
+        match self.model.state_count() {
+            1 => self.sensitivities_of::<1>(pedal, horizon),
+            2 => self.sensitivities_of::<2>(pedal, horizon),
+            3 => self.sensitivities_of::<3>(pedal, horizon),
+            4 => self.sensitivities_of::<4>(pedal, horizon),
+            _ => self.sensitivities_of::<0>(pedal, horizon),
+        }
+    }
+
+    /// [`Self::sensitivities`] for a model of `STATES` states, or of any number with `STATES` = 0: a state
+    /// count known when compiling lets the small loops over the states unroll (the same additions in the same
+    /// order, so the same figures), which halves this stage's time for the models of 1 to 4 states.
+    #[inline(never)]
+    fn sensitivities_of<const STATES: usize>(&mut self, pedal: Pedal, horizon: &Horizon) {
         let m = self.ticks_per_step;
-        let n = self.model.state_count();
+        let n = if STATES > 0 {
+            STATES
+        } else {
+            self.model.state_count()
+        };
         let Horizon { steps, moves, .. } = *horizon;
         let states = &mut self.move_states[..moves * n];
         states.fill(0.0);
@@ -286,14 +305,17 @@ impl MpcDriver {
                 .unwrap_or(steps);
         }
         let model = &self.model;
-        let a = model.a();
+        let a = &model.a()[..n * n];
         let column = match pedal {
             Pedal::Accelerator => model.gas_column(),
             Pedal::Brake => model.brake_column(),
         };
-        let c = model.output_coefficients();
+        // Sliced to the state count, so that with `STATES` > 0 every loop below has a length known when compiling.
+        let c = &model.output_coefficients()[..n];
         let drag = model.speed_squared_gain();
-        let next = &mut self.x_next;
+        let drag = &drag[..drag.len().min(n)];
+        let column = &column[..n];
+        let next = &mut self.x_next[..n];
         let mut gear = self.state.observer_gear;
         for step in 0..steps {
             let nominal_mps = self.reference[step].max(0.0);
@@ -352,11 +374,14 @@ impl MpcDriver {
             let error = self.y_free[step] - self.reference[step];
             constant += self.error_weight[step] * error * error;
         }
+        // A move's sensitivities are exactly 0 before its first model sample, so the sums start there (the
+        // terms left out are zeros: the same figures).
         for j in 0..moves {
             let length = (self.boundaries[j + 1] - self.boundaries[j]) as f64;
+            let first_j = self.move_first_step[j];
             for i in 0..=j {
                 let mut value = 0.0;
-                for step in 0..steps {
+                for step in first_j.max(self.move_first_step[i])..steps {
                     value += self.sensitivity[i * steps + step]
                         * self.error_weight[step]
                         * self.sensitivity[j * steps + step];
@@ -371,7 +396,7 @@ impl MpcDriver {
                 self.p_upper[upper_index(i, j)] = 2.0 * value;
             }
             let mut linear = 0.0;
-            for step in 0..steps {
+            for step in first_j..steps {
                 linear += self.sensitivity[j * steps + step]
                     * self.error_weight[step]
                     * (self.y_free[step] - self.reference[step]);

@@ -114,7 +114,7 @@ fn tune(
     let evaluations = |tunables: &[tuning::Tunable]| -> usize {
         tunables
             .iter()
-            .map(|t| tuning::evaluations(t, tuning.iterations) as usize)
+            .map(|t| tuning::evaluations(t, tuning) as usize)
             .sum()
     };
     progress(Progress::Stage {

@@ -633,7 +633,8 @@ fn tuning_section(text: &mut String, calibration: &Calibration) {
     let _ = writeln!(
         text,
         "\n## Tuning on the calibration cycles\n\nEach controller's knobs were searched by Nelder-Mead \
-         (argmin) from the shipped values, on the calibration cycles (none of them held out below): the PID \
+         (argmin) from the shipped values, and again from the best point so far with a fresh simplex for \
+         each of `--tune-restarts`, on the calibration cycles (none of them held out below): the PID \
          and the PI + FF in parallel, then the MPC. The objective is the mean over the cycles of RMSSE \
          [km/h] + 0.05 per % of |IWR| beyond 2 % + 0.003 per pedal reversal per km beyond 60 + 0.02 per \
          accelerator reversal in the worst 10 s beyond 4 + 0.05 per band violation, and for the MPC 0.03 \

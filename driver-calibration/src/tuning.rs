@@ -167,8 +167,10 @@ impl ObjectiveWeights {
 pub struct TuningOptions {
     /// The calibration cycles (never the held-out ones).
     pub spans: Vec<CycleSpan>,
-    /// Nelder-Mead iterations per controller.
+    /// Nelder-Mead iterations per search.
     pub iterations: u64,
+    /// Searches after the first, each from the best point so far with a fresh simplex.
+    pub restarts: u64,
     /// The objective.
     pub weights: ObjectiveWeights,
     /// Where the runs go: `None` on this machine's cores, else on this Dask cluster (each search then needs
@@ -218,6 +220,7 @@ fn project(knobs: &[Knob], bounds: &[Bounds], x: &[f64]) -> Vec<f64> {
 }
 
 /// The search space of one controller and the figures of each candidate.
+#[derive(Clone)]
 struct Search<'a> {
     closed_loop: &'a ClosedLoop,
     /// The runs on Dask, when the tuning runs there.
@@ -329,10 +332,11 @@ fn remote_runs(
     RemoteRuns::start(target, sources, &options.spans).map(Some)
 }
 
-/// About the evaluations one controller's tuning takes, for a progress bar: the simplex, then two per
-/// iteration (a reflection and an expansion or contraction; a shrink, rare, takes one per knob more).
-pub fn evaluations(tunable: &Tunable, iterations: u64) -> u64 {
-    tunable.knobs.len() as u64 + 1 + 2 * iterations
+/// About the evaluations one controller's tuning takes, for a progress bar: the start, then per search (the
+/// first and each restart) the simplex and two per iteration (a reflection and an expansion or contraction; a
+/// shrink, rare, takes one per knob more).
+pub fn evaluations(tunable: &Tunable, options: &TuningOptions) -> u64 {
+    1 + (options.restarts + 1) * (tunable.knobs.len() as u64 + 1 + 2 * options.iterations)
 }
 
 /// Tunes every controller of `tunables` on the calibration cycles, in parallel; `step` is called after each
@@ -407,6 +411,50 @@ fn bounds(closed_loop: &ClosedLoop, knob: &Knob) -> Result<Bounds, CalibrationEr
     })
 }
 
+/// The starting simplex around `centre`: one vertex per knob, a factor of 2 on a gain, a fifth of the range
+/// (at most 1) on a lead.
+fn simplex_around(centre: &[f64], knobs: &[Knob], bounds: &[Bounds]) -> Vec<Vec<f64>> {
+    let mut simplex = vec![centre.to_vec()];
+    for (i, knob) in knobs.iter().enumerate() {
+        let mut vertex = centre.to_vec();
+        vertex[i] += match knob.scale {
+            Scale::Logarithmic => std::f64::consts::LN_2,
+            Scale::Linear => 0.2 * (bounds[i].max - bounds[i].min).min(1.0),
+        };
+        simplex.push(vertex);
+    }
+    simplex
+}
+
+/// Nelder-Mead from `start` (a point and its cost), then `restarts` more searches, each from the best point so
+/// far with a fresh simplex of the first one's size (`simplex` builds it around a centre): the best point and
+/// its cost, the start's when nothing beats it. A simplex that has shrunk onto a ridge or a step of the
+/// objective (pedal counts are whole numbers) stops there; a fresh one of the full size can still leave it.
+fn restarted_nelder_mead<C>(
+    cost: &C,
+    start: (Vec<f64>, f64),
+    simplex: impl Fn(&[f64]) -> Vec<Vec<f64>>,
+    iterations: u64,
+    restarts: u64,
+) -> Result<(Vec<f64>, f64), ArgminError>
+where
+    C: CostFunction<Param = Vec<f64>, Output = f64> + Clone,
+{
+    let (mut x, mut objective) = start;
+    for _ in 0..=restarts {
+        let solver = NelderMead::new(simplex(&x)).with_sd_tolerance(1e-4)?;
+        let result = Executor::new(cost.clone(), solver)
+            .configure(|state| state.max_iters(iterations))
+            .run()?;
+        let best_cost = result.state().get_best_cost();
+        if let (Some(best_x), true) = (result.state().get_best_param(), best_cost < objective) {
+            x = best_x.clone();
+            objective = best_cost;
+        }
+    }
+    Ok((x, objective))
+}
+
 fn tune_one(
     closed_loop: &ClosedLoop,
     tunable: &Tunable,
@@ -434,51 +482,34 @@ fn tune_one(
     let origin = vec![0.0; tunable.knobs.len()];
     // The start is evaluated first: the tuned values are kept only if they beat it.
     let start_objective = search.objective(&search.values(&origin))?;
-    let mut simplex = vec![origin.clone()];
-    for (i, knob) in tunable.knobs.iter().enumerate() {
-        let mut vertex = origin.clone();
-        // A factor of 2 on a gain; a fifth of the range on a lead.
-        vertex[i] = match knob.scale {
-            Scale::Logarithmic => std::f64::consts::LN_2,
-            Scale::Linear => 0.2 * (bounds[i].max - bounds[i].min).min(1.0),
-        };
-        simplex.push(vertex);
-    }
     let failed = |e: ArgminError| {
         CalibrationError::Options(format!(
             "the tuning of {} did not run: {e}",
             tunable.setup.name
         ))
     };
-    let solver = NelderMead::new(simplex)
-        .with_sd_tolerance(1e-4)
-        .map_err(failed)?;
-    let result = Executor::new(search, solver)
-        .configure(|state| state.max_iters(options.iterations))
-        .run();
-    let result = match result {
-        Ok(result) => result,
+    let simplex = |centre: &[f64]| simplex_around(centre, &tunable.knobs, &bounds);
+    let searched = restarted_nelder_mead(
+        &search,
+        (origin, start_objective),
+        simplex,
+        options.iterations,
+        options.restarts,
+    );
+    let (x, objective) = match searched {
+        Ok(best) => best,
         Err(error) => {
             // A lost cluster stops the search with its own message.
-            return Err(match failures.into_inner().ok().flatten() {
-                Some(dask @ CalibrationError::Dask(_)) => dask,
-                _ => failed(error),
-            });
+            return Err(
+                match failures.lock().ok().and_then(|mut kept| kept.take()) {
+                    Some(dask @ CalibrationError::Dask(_)) => dask,
+                    _ => failed(error),
+                },
+            );
         }
     };
-    let best_x = result
-        .state()
-        .get_best_param()
-        .cloned()
-        .unwrap_or(origin.clone());
-    let best_cost = result.state().get_best_cost();
-    let (x, objective) = if best_cost < start_objective {
-        (best_x, best_cost)
-    } else {
-        (origin, start_objective)
-    };
     if objective == f64::MAX {
-        let kept = failures.into_inner().ok().flatten();
+        let kept = failures.lock().ok().and_then(|mut kept| kept.take());
         return Err(kept.unwrap_or_else(|| {
             CalibrationError::NotIdentifiable(format!(
                 "no setting of {} drives the calibration cycles",
@@ -569,5 +600,52 @@ mod tests {
         assert!(tunables[0].knobs.iter().all(|k| k.name.contains("_k")));
         assert!(tunables[1].knobs.iter().all(|k| k.name.starts_with("pi_")));
         assert!(tunables[2].knobs.iter().all(|k| k.name.starts_with("mpc_")));
+    }
+
+    /// Rosenbrock's valley: a search of few iterations stops on the way down it.
+    #[derive(Clone)]
+    struct Valley;
+
+    impl CostFunction for Valley {
+        type Param = Vec<f64>;
+        type Output = f64;
+
+        fn cost(&self, x: &Self::Param) -> Result<f64, ArgminError> {
+            Ok((1.0 - x[0]).powi(2) + 100.0 * (x[1] - x[0] * x[0]).powi(2))
+        }
+    }
+
+    fn unit_simplex(centre: &[f64]) -> Vec<Vec<f64>> {
+        let mut simplex = vec![centre.to_vec()];
+        for i in 0..centre.len() {
+            let mut vertex = centre.to_vec();
+            vertex[i] += 0.5;
+            simplex.push(vertex);
+        }
+        simplex
+    }
+
+    #[test]
+    fn a_restart_goes_on_from_the_best_point_and_never_loses_it() {
+        let start = (vec![-1.2, 1.0], Valley.cost(&vec![-1.2, 1.0]).unwrap());
+        let search = |restarts| {
+            restarted_nelder_mead(&Valley, start.clone(), unit_simplex, 15, restarts).unwrap()
+        };
+        let (_, once) = search(0);
+        let (_, twice) = search(1);
+        let (best, thrice) = search(2);
+        assert!(once < start.1, "one search: {once} from {}", start.1);
+        assert!(
+            twice < once && thrice < twice,
+            "{once} -> {twice} -> {thrice}"
+        );
+        assert_eq!(Valley.cost(&best).unwrap(), thrice);
+    }
+
+    #[test]
+    fn the_start_is_kept_when_no_search_beats_it() {
+        let minimum = (vec![1.0, 1.0], 0.0);
+        let (x, cost) = restarted_nelder_mead(&Valley, minimum, unit_simplex, 10, 2).unwrap();
+        assert_eq!((x, cost), (vec![1.0, 1.0], 0.0));
     }
 }

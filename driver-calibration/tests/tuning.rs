@@ -32,6 +32,7 @@ fn tuning_never_ends_worse_than_it_started_and_stays_within_the_ranges() {
     let options = TuningOptions {
         spans: vec![CycleSpan::first(cycle, 40.0)],
         iterations: 3,
+        restarts: 1,
         weights: ObjectiveWeights::default(),
         dask: None,
     };
@@ -48,10 +49,7 @@ fn tuning_never_ends_worse_than_it_started_and_stays_within_the_ranges() {
         done > tunables.len() && done == curve,
         "{done} steps, {curve} points"
     );
-    let announced: u64 = tunables
-        .iter()
-        .map(|t| evaluations(t, options.iterations))
-        .sum();
+    let announced: u64 = tunables.iter().map(|t| evaluations(t, &options)).sum();
     assert!(announced > 0);
     let description = closed_loop.driver.model_description();
     let mut moved = 0;

@@ -337,3 +337,44 @@ fn reset_gives_the_same_mpc_run_again() {
     assert_eq!(run(&mut driver), first);
     assert_eq!(driver.mpc_stats().map(|s| s.samples), Some(1500));
 }
+
+#[test]
+fn the_observer_learns_the_16_litre_engines_gas_gain_at_a_launch() {
+    // The shipped model is the 9 L truck's; the 16 L pulls about twice as hard on the same pedal. The observer
+    // must learn that within the first half minute of a launch (until it has, the MPC presses for a weaker
+    // truck than the one it drives: docs/suite.md, "Why the MPC's foot is busy").
+    use vehicle_model::{EngineKind, ReferenceTruck, TruckParams};
+    let mut truck = ReferenceTruck::new(TruckParams {
+        engine: EngineKind::Dc16,
+        ..TruckParams::default()
+    })
+    .expect("valid truck");
+    let mut driver = mpc_driver(mpc());
+    // 0.5 m/s² from 2 s up to 50 km/h, then held.
+    let desired = |t_s: f64| (0.5 * (t_s - 2.0)).clamp(0.0, 50.0 / KMH_PER_MPS);
+    let ts = driver.settings().common.sample_time_s;
+    let step_s = driver.settings().common.preview_step_s;
+    let mut gain_every_5_s = Vec::new();
+    for k in 0..(30.0 / ts).round() as usize {
+        let t_s = k as f64 * ts;
+        let out = driver.sample(&common::inputs_at(&desired, t_s, step_s, &truck));
+        common::Plant::advance(
+            &mut truck,
+            ts,
+            out.accelerator_pedal_pct,
+            out.brake_pedal_pct,
+        );
+        if k % (5.0 / ts).round() as usize == 0 {
+            let mpc = driver
+                .controller::<driver_model::controllers::mpc::MpcDriver>()
+                .expect("an MPC driver");
+            gain_every_5_s.push((t_s, mpc.gas_gain()));
+        }
+    }
+    println!("gas gain learnt (t s, gain): {gain_every_5_s:.2?}");
+    let &(_, last) = gain_every_5_s.last().expect("samples");
+    assert!(
+        (1.6..3.0).contains(&last),
+        "the 16 L engine's gain learnt as {last:.2} after 25 s: {gain_every_5_s:.2?}"
+    );
+}

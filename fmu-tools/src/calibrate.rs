@@ -88,9 +88,12 @@ pub struct CalibrateArgs {
     /// Drive the first S seconds of each calibration cycle in each tuning evaluation.
     #[arg(long, value_name = "S", default_value_t = 600.0)]
     pub tune_seconds: f64,
-    /// Nelder-Mead iterations per controller.
+    /// Nelder-Mead iterations per search.
     #[arg(long, value_name = "N", default_value_t = 30)]
     pub tune_iterations: u64,
+    /// Searches per controller after the first, each from the best point so far with a fresh simplex.
+    #[arg(long, value_name = "N", default_value_t = 1)]
+    pub tune_restarts: u64,
     /// Keep the shipped controller gains (the calibrated driver gets the vehicle figures and model only).
     #[arg(long)]
     pub no_tuning: bool,
@@ -156,6 +159,7 @@ impl CalibrateArgs {
             Some(TuningOptions {
                 spans: tuning_spans,
                 iterations: self.tune_iterations,
+                restarts: self.tune_restarts,
                 weights: ObjectiveWeights::default(),
                 dask: self.dask_target()?,
             }),

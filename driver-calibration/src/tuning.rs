@@ -447,9 +447,11 @@ where
             .configure(|state| state.max_iters(iterations))
             .run()?;
         let best_cost = result.state().get_best_cost();
-        if let (Some(best_x), true) = (result.state().get_best_param(), best_cost < objective) {
-            x = best_x.clone();
-            objective = best_cost;
+        if best_cost < objective {
+            if let Some(best_x) = result.state().get_best_param() {
+                x = best_x.clone();
+                objective = best_cost;
+            }
         }
     }
     Ok((x, objective))

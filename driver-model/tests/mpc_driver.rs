@@ -352,25 +352,16 @@ fn the_observer_learns_the_16_litre_engines_gas_gain_at_a_launch() {
     let mut driver = mpc_driver(mpc());
     // 0.5 m/s² from 2 s up to 50 km/h, then held.
     let desired = |t_s: f64| (0.5 * (t_s - 2.0)).clamp(0.0, 50.0 / KMH_PER_MPS);
-    let ts = driver.settings().common.sample_time_s;
-    let step_s = driver.settings().common.preview_step_s;
     let mut gain_every_5_s = Vec::new();
-    for k in 0..(30.0 / ts).round() as usize {
-        let t_s = k as f64 * ts;
-        let out = driver.sample(&common::inputs_at(&desired, t_s, step_s, &truck));
-        common::Plant::advance(
-            &mut truck,
-            ts,
-            out.accelerator_pedal_pct,
-            out.brake_pedal_pct,
-        );
-        if k % (5.0 / ts).round() as usize == 0 {
+    common::run_watched(&mut driver, &mut truck, &desired, 30.0, |driver, record| {
+        // Every 5 s, on the sample's own grid (20 ms: 250 samples).
+        if (record.time_s / 5.0 - (record.time_s / 5.0).round()).abs() < 1e-9 {
             let mpc = driver
                 .controller::<driver_model::controllers::mpc::MpcDriver>()
                 .expect("an MPC driver");
-            gain_every_5_s.push((t_s, mpc.gas_gain()));
+            gain_every_5_s.push((record.time_s, mpc.gas_gain()));
         }
-    }
+    });
     println!("gas gain learnt (t s, gain): {gain_every_5_s:.2?}");
     let &(_, last) = gain_every_5_s.last().expect("samples");
     assert!(

@@ -316,6 +316,18 @@ pub fn run_driver(
     desired: &dyn Fn(f64) -> f64,
     duration_s: f64,
 ) -> Vec<Record> {
+    run_watched(&mut driver, plant, desired, duration_s, |_, _| {})
+}
+
+/// [`run_driver`] that shows `watch` the driver and the record after each sample (to read a controller's
+/// estimates as the run goes).
+pub fn run_watched(
+    driver: &mut Driver,
+    plant: &mut dyn Plant,
+    desired: &dyn Fn(f64) -> f64,
+    duration_s: f64,
+    mut watch: impl FnMut(&Driver, &Record),
+) -> Vec<Record> {
     let ts = driver.settings().common.sample_time_s;
     let step_s = driver.settings().common.preview_step_s;
     let samples = (duration_s / ts).round() as usize;
@@ -323,13 +335,15 @@ pub fn run_driver(
     for k in 0..samples {
         let t_s = k as f64 * ts;
         let out = driver.sample(&inputs_at(desired, t_s, step_s, plant));
-        records.push(Record {
+        let record = Record {
             time_s: t_s,
             desired_mps: desired(t_s),
             speed_mps: plant.speed_mps(),
             gear: plant.gear(),
             out,
-        });
+        };
+        watch(driver, &record);
+        records.push(record);
         plant.advance(ts, out.accelerator_pedal_pct, out.brake_pedal_pct);
     }
     records

@@ -53,9 +53,12 @@ def main(argv: list[str]) -> int:
         reply({"error": f"cannot reach the scheduler: {error}"})
         return 1
     with client:
-        # The files go to every worker once; each task then names them by key.
+        # The files go to every worker once; each task then names them by key. Not under a key hashed from the
+        # content: the bridges of one calibration (one per search, several at a time) scatter the same files,
+        # and keys shared between clients collide as one client releases them (dask/distributed#3703); the
+        # workers were seen retrying each other's copies for minutes.
         scattered = {key: [hashlib.sha256(content).hexdigest()[:24], files[key].name,
-                           client.scatter(content, broadcast=True)]
+                           client.scatter(content, broadcast=True, hash=False)]
                      for key, content in contents.items()}
         # As the sweep's executor does: the task function travels by value, so the workers need none of this
         # repository's Python code.
